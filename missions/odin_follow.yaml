@@ -95,17 +95,24 @@ tasks:
   - name: learn_z
     learn: [tracking.z]
     idle: [tracking.x]
+    events:                      # the target goes up and down (assumption: 0.6-2.0 m deep at
+      - at: 0.0                  # 5 cm/s), so that "too high" and "too low" are both seen
+        target_motion:
+          type: waypoints
+          points: [[0.0, 0.5, 0.6], [0.0, 0.5, 2.0]]
+          speed: 0.05
+          loop: true
     until: [{converged: {dof: tracking.z, window: 40}}]
     timeout: 560
   - name: learn_x
     learn: [tracking.x]
-    events:                      # the target comes and goes along the vehicle's axis
-      - at: 0.0                  # (assumption: +-1 m at 5 cm/s)
-        target_motion:
-          type: waypoints
-          points: [[1.0, 0.5, 1.2], [-1.0, 0.5, 1.2]]
-          speed: 0.05
-          loop: true
+    events:                      # the target comes and goes along the line to the vehicle,
+      - at: 0.0                  # whichever way it faces after learning Y (assumption: 1-3 m
+        target_motion:           # from it at 10 cm/s, f_x from -0.4 to 0.4 and beyond)
+          type: approach
+          distance: 1.0
+          retreat: 3.0
+          speed: 0.1
     until: [{converged: {dof: tracking.x, window: 40}}]
     timeout: 560
   - name: follow

@@ -68,11 +68,16 @@ def test_uris_wall_repulsion_stops_the_backing_vehicle(tmp_path: Path) -> None:
     assert "hhcn.2.activation" in cols and "hhcn.3.activation" not in cols  # 3 behaviors
 
 
-def test_odin_follow_learns_x_y_and_z() -> None:
-    s = run_seed(str(MISSIONS / "odin_follow.yaml"), 0)
+@pytest.mark.parametrize("seed", [0, 1])
+def test_odin_follow_learns_x_y_and_z(seed: int) -> None:
+    s = run_seed(str(MISSIONS / "odin_follow.yaml"), seed)
     assert s["outcome"] == "success", s["tasks"]
     assert s["behavior_period_s"] == 0.8
     for dof in ("x", "y", "z"):
-        it = s["learning"][f"tracking.{dof}"]["iterations_to_converge"]
+        ref = f"tracking.{dof}"
+        it = s["learning"][ref]["iterations_to_converge"]
         assert it is not None and it <= PAPER_ITERATIONS, (dof, it)
+        # The learned policies then follow the target along its way-points.
+        mean = task_mean(s, "follow", ref)
+        assert mean is not None and mean >= 0.7, (ref, mean)
     assert s["safety"]["collisions"] == 0

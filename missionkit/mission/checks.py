@@ -16,6 +16,7 @@ from pydantic import BaseModel
 from missionkit.mission.base import Path, Problem, did_you_mean
 from missionkit.mission.models import (
     Activation,
+    ApproachMotion,
     BoxTank,
     CircleMotion,
     CircleRegion,
@@ -277,7 +278,14 @@ class _Checker:
             self.add(path, f"{what} {_vec(position)} is outside the tank: {reason}")
 
     def motion(self, path: Path, motion: BaseModel) -> None:
-        if isinstance(motion, WaypointMotion):
+        if isinstance(motion, ApproachMotion):
+            if motion.retreat is not None and motion.retreat <= motion.distance:
+                self.add(
+                    (*path, "retreat"),
+                    f"retreat ({_g(motion.retreat)} m) must be more than distance "
+                    f"({_g(motion.distance)} m)",
+                )
+        elif isinstance(motion, WaypointMotion):
             for k, point in enumerate(motion.points):
                 self.inside((*path, "points", k), "the way-point", point)
         elif isinstance(motion, CircleMotion):

@@ -77,11 +77,19 @@ class RandomWalkMotion(StrictModel):
 class ApproachMotion(StrictModel):
     """The target is brought toward the vehicle, as the experimenter did for the 000 paper's
     Fig. 20, and kept ``distance`` from it: a vehicle that keeps its following distance
-    backs away until something (the wall, repulsion) stops it."""
+    backs away until something (the wall, repulsion) stops it. With ``retreat`` the
+    target goes to and fro along the line to the vehicle instead, between ``distance``
+    and ``retreat`` from it: the experimenter showing a learner both "too close" and
+    "too far" whichever way the vehicle faces."""
 
     type: Literal["approach"]
     distance: PosFloat = Field(0.5, description="Horizontal distance kept from the vehicle (m).")
     speed: PosFloat = Field(description="Speed of the approach (m/s).")
+    retreat: PosFloat | None = Field(
+        None,
+        description="If set, the target then moves away until this far from the vehicle (m), "
+        "and back, and so on.",
+    )
 
 
 TargetMotion = Annotated[

@@ -33,7 +33,8 @@ class TargetMover:
       point it starts over (``loop``) or stops there.
     - random_walk: horizontal, at constant depth and ``speed``; the heading diffuses with
       ``turn_std`` rad per sqrt(s) and reflects off the boundary ``margin`` inside the wall.
-    - approach: horizontally toward the vehicle at ``speed`` until ``distance`` from it.
+    - approach: horizontally toward the vehicle at ``speed`` until ``distance`` from it
+      (with ``retreat``: then away until ``retreat`` from it, and back, and so on).
 
     A motion that leaves the tank (a circle larger than the tank, a way-point outside) is
     clamped to the tank's boundary.
@@ -55,6 +56,7 @@ class TargetMover:
     def set_motion(self, motion: TargetMotion) -> None:
         """Switch to a new motion from wherever the target is now."""
         self.motion = motion
+        self._retreating = False
         if isinstance(motion, CircleMotion):
             self._cx, self._cy = float(motion.center[0]), float(motion.center[1])
             self._radius = float(motion.radius)
@@ -92,11 +94,26 @@ class TargetMover:
 
     def _step_approach(self, m: ApproachMotion, dt: float, vx: float, vy: float) -> None:
         dx, dy = vx - self._x, vy - self._y
-        gap = math.hypot(dx, dy) - float(m.distance)
+        d = math.hypot(dx, dy)
+        if self._retreating and m.retreat is not None:
+            gap = float(m.retreat) - d
+            if gap > 0.0 and d > 0.0:
+                before = (self._x, self._y)
+                k = min(gap, float(m.speed) * dt) / d
+                self._x, self._y, _ = self.tank.clamp_xyz(
+                    self._x - k * dx, self._y - k * dy, self._z
+                )
+                # Far enough, or held by the wall: come back.
+                self._retreating = gap > float(m.speed) * dt and (self._x, self._y) != before
+            else:
+                self._retreating = False
+            return
+        gap = d - float(m.distance)
         if gap > 0.0:
             k = min(gap, float(m.speed) * dt) / (gap + float(m.distance))
             self._x += k * dx
             self._y += k * dy
+        self._retreating = m.retreat is not None and gap <= float(m.speed) * dt
 
     def _step_circle(self, m: CircleMotion, dt: float) -> None:
         rho = math.hypot(self._x - self._cx, self._y - self._cy)
