@@ -93,12 +93,12 @@ tasks:
   - name: learn_x                # 000 §IV-B: X learned in 350 iterations (105 s)
     learn: [target_following.x]
     events:                      # 001 §4.2: the target was moved by hand; here it comes and
-      - at: 0.0                  # goes along a line (assumption: +-0.4 m at 5 cm/s)
-        target_motion:
-          type: waypoints
-          points: [[0.4, 0.0, 0.6], [-0.4, 0.0, 0.6]]
-          speed: 0.05
-          loop: true
+      - at: 0.0                  # goes along the line to the vehicle (assumption: 0.4-1.4 m
+        target_motion:           # from it at 10 cm/s: f_x from -0.08 to 0.72)
+          type: approach
+          distance: 0.4
+          retreat: 1.4
+          speed: 0.1
     until: [{converged: {dof: target_following.x, window: 40}}]
     timeout: 180                 # 600 iterations
   - name: teleoperation_push     # 002 §4.2: "the behavior was tested applying with the
