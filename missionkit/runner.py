@@ -188,6 +188,14 @@ class MissionRun:
             for ref in self.learned
         }
         self.columns = self._columns()
+        # Where each part of a row goes (a row is a list in column order, filled by slices).
+        at = {c: i for i, c in enumerate(self.columns)}
+        self._camera_at = [(at[k], k) for k in CAMERA_VARIABLES if k in at]
+        self._wall_at = at["wall_distance"]
+        self._resp_at = {name: at[keys[0]] for name, keys in self._resp_keys.items()}
+        self._learned_at = [
+            (ref, at[keys[0][0]], len(keys[0])) for ref, keys in self._learned_keys.items()
+        ]
         self.last_action: Response | None = None  # the last coordinated response
 
     # ------------------------------------------------------------------ telemetry layout
@@ -232,7 +240,7 @@ class MissionRun:
         )
         return obs, readings
 
-    def _behavior_step(self) -> tuple[StepFacts, dict[str, object] | None]:
+    def _behavior_step(self) -> tuple[StepFacts, list[object] | None]:
         """One behavior period: sensors -> behaviors -> coordinator -> control -> vehicle."""
         assert self.task is not None and self.coordinator is not None
         # 1. sensors
@@ -284,32 +292,35 @@ class MissionRun:
         responses: Mapping[str, Response],
         final: Response,
         facts: StepFacts,
-    ) -> dict[str, object]:
-        assert self.task is not None
+    ) -> list[object]:
+        """This step's telemetry row, in :attr:`columns` order (None: nothing this step)."""
+        assert self.task is not None and self.coordinator is not None
         v = self.vehicle
-        row: dict[str, object] = {"t": self.t, "task": self.task.name}
-        row.update(zip(("x", "y", "z", "yaw"), v.eta.tolist(), strict=True))
-        row.update(zip(("u", "v", "w", "r"), v.nu.tolist(), strict=True))
-        target = self.target.position.tolist()
-        row.update(zip(("target_x", "target_y", "target_z"), target, strict=True))
-        for key in CAMERA_VARIABLES:
-            if key in readings:
-                row[key] = readings[key]
-        row["wall_distance"] = facts.wall_distance
-        row["collisions"] = self.collisions
-        assert self.coordinator is not None
+        row: list[object] = [None] * len(self.columns)
+        row[0], row[1] = self.t, self.task.name
+        row[2:6] = v.eta.tolist()
+        row[6:10] = v.nu.tolist()
+        row[10:13] = self.target.position.tolist()
+        for i, key in self._camera_at:
+            row[i] = readings.get(key)
+        i = self._wall_at
+        row[i], row[i + 1] = facts.wall_distance, self.collisions
+        n = len(self.dofs)
         traced = ((node.node, node.output) for node in self.coordinator.trace)
         for name, resp in [*responses.items(), *traced, ("coordinated", final)]:
-            activation, dof_keys = self._resp_keys[name]
-            row[activation] = resp.activation
-            row.update(zip(dof_keys, resp.action.tolist(), strict=True))
-        for ref, (state_keys, reward, explore, mean20, mode) in self._learned_keys.items():
+            i = self._resp_at[name]
+            row[i] = resp.activation
+            row[i + 1 : i + 1 + n] = resp.action.tolist()
+        modes = self.task.modes
+        for ref, i, k in self._learned_at:
             st = self.layer.dof_telemetry(ref)
-            row.update(zip(state_keys, st.state.tolist(), strict=True))
-            row[reward] = facts.rewards[ref]
-            row[explore] = st.exploratory
-            row[mean20] = st.mean_reward
-            row[mode] = self.task.modes.get(ref, "greedy")
+            row[i : i + k] = st.state.tolist()
+            row[i + k : i + k + 4] = (
+                facts.rewards[ref],
+                st.exploratory,
+                st.mean_reward,
+                modes.get(ref, "greedy"),
+            )
         return row
 
     # ------------------------------------------------------------------ tasks

@@ -85,8 +85,11 @@ class RunDirectory:
     def weights_dir(self) -> Path:
         return self.root / "weights"
 
-    def row(self, values: Mapping[str, object]) -> None:
-        cells = [_cell(values.get(c)) for c in self.columns]
+    def row(self, values: Sequence[object]) -> None:
+        """Append one row: a value per column, in :attr:`columns` order (None: empty)."""
+        if len(values) != len(self.columns):
+            raise ValueError(f"expected {len(self.columns)} values, got {len(values)}")
+        cells = [_cell(v) for v in values]
         line = ",".join(cells)
         # What csv.writer writes, unless a cell needs quoting (then csv.writer does it).
         if line.count(",") == len(cells) - 1 and not _NEEDS_QUOTES.search(line):

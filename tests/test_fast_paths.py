@@ -67,9 +67,11 @@ def test_csv_lines_are_what_csv_writer_writes(tmp_path: Path) -> None:
     atoms: list[object] = ["learn_yaw", "a,b", 'say "hi"', "two\nlines", "cr\rx", "", None]
     atoms += [True, False, 7, 0.5, math.nan, -0.0, 1e-5, np.float64(0.1)]
     for _ in range(500):
-        row = {c: atoms[int(rng.integers(len(atoms)))] for c in columns if rng.random() < 0.9}
+        row = [
+            atoms[int(rng.integers(len(atoms)))] if rng.random() < 0.9 else None for _ in columns
+        ]
         run.row(row)
-        writer.writerow([plain_cell(row.get(c)) for c in columns])
+        writer.writerow([plain_cell(v) for v in row])
     run.close()
     assert (tmp_path / "run" / "telemetry.csv").read_bytes() == expected.getvalue().encode()
 
