@@ -272,8 +272,8 @@ class SONQL:
 
     Thread-safe for one control thread (``act``/``observe``/``q``/``save``) plus learning
     sweeps from ``learn`` or the background thread. The gradients are written by hand, so
-    acting and learning run in ``torch.inference_mode``: no autograd bookkeeping on ops
-    this small, where it is a measurable part of each call.
+    the sweeps run in ``torch.inference_mode``: no autograd bookkeeping on ops this small,
+    where it is a measurable part of each one.
     """
 
     def __init__(self, settings: SONQLSettings | None = None) -> None:
@@ -378,7 +378,6 @@ class SONQL:
         """Epsilon-greedy action for ``state`` (a grid value; ``greedy`` never explores)."""
         return self.act_info(state, greedy)[0]
 
-    @torch.inference_mode()
     def act_info(self, state: ArrayLike, greedy: bool = False) -> tuple[float, bool]:
         """Like :meth:`act`, also returning whether the action was a random one."""
         s = finite_vector("state", state, self.settings.state_dim)
@@ -391,7 +390,6 @@ class SONQL:
             self.last_action_was_random = explore
         return float(self._actions[idx]), explore
 
-    @torch.inference_mode()
     def greedy_action(self, state: ArrayLike) -> float:
         """The grid action of highest Q (lowest index on ties); uses no randomness."""
         s = finite_vector("state", state, self.settings.state_dim)
@@ -399,7 +397,6 @@ class SONQL:
             idx = self._greedy_index(s)
         return float(self._actions[idx])
 
-    @torch.inference_mode()
     def q_values(self, state: ArrayLike) -> FloatArray:
         """Q of every grid action in ``state``, shape ``(action_resolution,)``."""
         s = finite_vector("state", state, self.settings.state_dim)
@@ -421,7 +418,6 @@ class SONQL:
         torch.addmm(b, a, w_t, out=self._act_q)
         return int(self._act_q_np.argmax())
 
-    @torch.inference_mode()
     def q(self, states: ArrayLike, actions: ArrayLike) -> FloatArray:
         """Batched Q: states ``(N, state_dim)`` and actions ``(N,)`` give Q ``(N,)``."""
         sd = self.settings.state_dim
