@@ -98,13 +98,13 @@ class TargetMover:
         if self._retreating and m.retreat is not None:
             gap = float(m.retreat) - d
             if gap > 0.0 and d > 0.0:
-                before = (self._x, self._y)
-                k = min(gap, float(m.speed) * dt) / d
+                step = min(gap, float(m.speed) * dt)
                 self._x, self._y, _ = self.tank.clamp_xyz(
-                    self._x - k * dx, self._y - k * dy, self._z
+                    self._x - step * dx / d, self._y - step * dy / d, self._z
                 )
-                # Far enough, or held by the wall: come back.
-                self._retreating = gap > float(m.speed) * dt and (self._x, self._y) != before
+                # Far enough, or held (or deflected) by the wall: come back.
+                gained = math.hypot(vx - self._x, vy - self._y) - d
+                self._retreating = gap > step and gained > 0.5 * step
             else:
                 self._retreating = False
             return
