@@ -293,7 +293,7 @@ class MissionRun:
         final: Response,
         facts: StepFacts,
     ) -> list[object]:
-        """This step's telemetry row, in :attr:`columns` order (None: nothing this step)."""
+        """This step's telemetry row, in :attr:`columns` order (None: no value this step)."""
         assert self.task is not None and self.coordinator is not None
         v = self.vehicle
         row: list[object] = [None] * len(self.columns)
