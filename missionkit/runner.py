@@ -190,6 +190,7 @@ class MissionRun:
         self.columns = self._columns()
         # Where each part of a row goes (a row is a list in column order, filled by slices).
         at = {c: i for i, c in enumerate(self.columns)}
+        self._pose_at = (at["x"], at["u"], at["target_x"])
         self._camera_at = [(at[k], k) for k in CAMERA_VARIABLES if k in at]
         self._wall_at = at["wall_distance"]
         self._resp_at = {name: at[keys[0]] for name, keys in self._resp_keys.items()}
@@ -298,9 +299,10 @@ class MissionRun:
         v = self.vehicle
         row: list[object] = [None] * len(self.columns)
         row[0], row[1] = self.t, self.task.name
-        row[2:6] = v.eta.tolist()
-        row[6:10] = v.nu.tolist()
-        row[10:13] = self.target.position.tolist()
+        eta, nu, target = self._pose_at
+        row[eta : eta + 4] = v.eta.tolist()
+        row[nu : nu + 4] = v.nu.tolist()
+        row[target : target + 3] = self.target.position.tolist()
         for i, key in self._camera_at:
             row[i] = readings.get(key)
         i = self._wall_at

@@ -442,35 +442,33 @@ def test_waypoints() -> None:
         assert tank.contains(far.position)
 
 
-def test_approach_stops_at_its_distance_from_the_vehicle() -> None:
-    tank = TankGeometry(URIS_TANK)
-    motion = ApproachMotion(type="approach", distance=0.5, speed=0.1)
-    mover = TargetMover(
-        Target(position=[1.5, 0.0, 0.6], motion=motion), tank, np.random.default_rng(0)
-    )
+def approach_path(start: list[float], steps: int, **motion: float) -> np.ndarray:
+    """Target positions, one per 0.1 s step, of an approach toward a vehicle at the origin."""
+    tank = TankGeometry(URIS_TANK)  # a 4.5 m cylinder: 2.25 m from the center to the wall
+    spec = ApproachMotion(type="approach", **motion)
+    mover = TargetMover(Target(position=start, motion=spec), tank, np.random.default_rng(0))
     vehicle = np.array([0.0, 0.0, 0.6, 0.0])
-    gaps = []
-    for _ in range(200):
+    path = []
+    for _ in range(steps):
         mover.step(0.1, vehicle)
-        gaps.append(math.hypot(*mover.position[:2]))
+        assert tank.contains(mover.position)
+        path.append(mover.position)
+    return np.array(path)
+
+
+def test_approach_stops_at_its_distance_from_the_vehicle() -> None:
+    path = approach_path([1.5, 0.0, 0.6], 200, distance=0.5, speed=0.1)
+    gaps = np.hypot(path[:, 0], path[:, 1])
     assert gaps[0] == pytest.approx(1.49)  # 1 cm a step, straight at the vehicle
     assert min(gaps) == pytest.approx(0.5) and gaps[-1] == pytest.approx(0.5)
-    assert mover.position[1] == pytest.approx(0.0) and mover.position[2] == 0.6
+    assert path[-1, 1] == pytest.approx(0.0) and path[-1, 2] == 0.6
 
 
 def test_approach_with_retreat_goes_to_and_fro_along_the_line() -> None:
-    tank = TankGeometry(URIS_TANK)
-    motion = ApproachMotion(type="approach", distance=0.5, retreat=1.5, speed=0.1)
-    mover = TargetMover(
-        Target(position=[0.0, 1.0, 0.6], motion=motion), tank, np.random.default_rng(0)
-    )
-    vehicle = np.array([0.0, 0.0, 0.6, 0.0])
-    gaps = []
-    for _ in range(600):  # 60 s at 0.1 m/s: three legs of 1 m and the first half-metre
-        mover.step(0.1, vehicle)
-        p = mover.position
-        assert p[0] == pytest.approx(0.0) and p[2] == 0.6  # on the line to the vehicle
-        gaps.append(math.hypot(p[0], p[1]))
+    # 60 s at 0.1 m/s: three legs of 1 m and the first half-metre
+    path = approach_path([0.0, 1.0, 0.6], 600, distance=0.5, retreat=1.5, speed=0.1)
+    assert path[:, 0] == pytest.approx(0.0) and (path[:, 2] == 0.6).all()  # on the line
+    gaps = np.hypot(path[:, 0], path[:, 1])
     steps = np.diff(gaps)
     assert np.abs(steps).max() <= 0.01 + 1e-9
     assert min(gaps) == pytest.approx(0.5) and max(gaps) == pytest.approx(1.5)
@@ -479,17 +477,7 @@ def test_approach_with_retreat_goes_to_and_fro_along_the_line() -> None:
 
 
 def test_approach_retreat_turns_back_at_the_wall() -> None:
-    tank = TankGeometry(URIS_TANK)  # a 4.5 m cylinder: 2.25 m from the center to the wall
-    motion = ApproachMotion(type="approach", distance=0.5, retreat=4.0, speed=0.2)
-    mover = TargetMover(
-        Target(position=[1.0, 0.0, 0.6], motion=motion), tank, np.random.default_rng(0)
-    )
-    vehicle = np.array([0.0, 0.0, 0.6, 0.0])
-    xs = []
-    for _ in range(400):
-        mover.step(0.1, vehicle)
-        xs.append(float(mover.position[0]))
-        assert tank.contains(mover.position)
+    xs = approach_path([1.0, 0.0, 0.6], 400, distance=0.5, retreat=4.0, speed=0.2)[:, 0]
     assert max(xs) <= 2.25 + 1e-9 and min(xs) == pytest.approx(0.5)
     assert xs[-1] < max(xs)  # it came back from the wall
 
