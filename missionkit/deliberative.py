@@ -13,6 +13,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Literal
 
+from missionkit.behaviors.learned import DofMode
 from missionkit.mission.models import (
     CollisionCond,
     Condition,
@@ -31,7 +32,6 @@ from missionkit.mission.models import (
     WallDistanceCond,
 )
 
-DofMode = Literal["learning", "greedy", "idle"]
 TaskOutcome = Literal["success", "failure", "aborted", "interrupted"]
 
 
@@ -110,7 +110,13 @@ class ActiveTask:
             for dof in getattr(spec, "dofs", {}) or {}:
                 ref = f"{name}.{dof}"
                 self.modes[ref] = (
-                    "learning" if ref in task.learn else "idle" if ref in task.idle else "greedy"
+                    "learning"
+                    if ref in task.learn
+                    else "adapting"
+                    if ref in task.adapt
+                    else "idle"
+                    if ref in task.idle
+                    else "greedy"
                 )
         self._reward_sums: dict[str, tuple[float, int]] = {}
         # id(condition) -> its full form and its own reward window (two conditions on one

@@ -51,7 +51,7 @@ def status_panel(s: RunStatus, mission: str) -> Panel:
     for col in ("learned DOF", "mode", "mean20", "epsilon", "iterations", "converged at"):
         dofs.add_column(col, justify="left" if col in ("learned DOF", "mode") else "right")
     for ref, d in s.dofs.items():
-        style = "cyan" if d.mode == "learning" else ""
+        style = {"learning": "cyan", "adapting": "green"}.get(d.mode, "")
         dofs.add_row(
             ref,
             Text(d.mode, style=style),

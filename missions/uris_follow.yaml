@@ -112,6 +112,11 @@ tasks:
     until: [{target_seen: 10}]
     timeout: 60
   - name: follow_circle          # 001 §4.2 / Fig. 13: the target moved around the tank
+    adapt:                       # 001 §3: the learning thread goes on while the behavior
+      - target_following.yaw     # works; here from its greedy actions (no exploration),
+      - target_following.x       # sweeping while the mean of the last 20 rewards is below
+                                 # 0.95 (sonql.adapt_below; assumption: a policy that earns
+                                 # its rewards is left alone)
     events:
       - at: 0.0                  # assumption: a 1.2 m circle at 5 cm/s
         target_motion: {type: circle, center: [0.0, 0.0], radius: 1.2, speed: 0.05}

@@ -360,6 +360,34 @@ def test_idle_outputs_zero_and_greedy_does_not_learn() -> None:
         b.set_mode("x", "sleep")  # type: ignore[arg-type]
 
 
+def test_adapting_learns_but_acts_greedily() -> None:
+    b = follower()
+    u = b.unit("x")
+    b.set_mode("x", "adapting")
+    fxs = np.linspace(0.7, -0.1, 30)
+    for fx in fxs:
+        r = b.step(obs(target_seen=1.0, f_x=float(fx)))
+        b.feedback(r.action)
+        # The proposal is the greedy action of the weights after this step's learning.
+        assert r.action[0] == u.learner.greedy_action([fx, 0.0]) and not u.exploratory
+    assert u.iterations == len(fxs) - 1 and len(u.learner.database) > 0
+    assert u.learner.sweeps > 0
+
+
+@pytest.mark.parametrize(("adapt_below", "sweeps"), [(0.95, False), (None, True)])
+def test_adapting_sweeps_only_while_the_rewards_fall_short(
+    adapt_below: float | None, sweeps: bool
+) -> None:
+    """With every reward 1 (f_x in the band) the default bar is met: samples, no sweeps."""
+    b = follower(adapt_below=adapt_below)
+    u = b.unit("x")
+    b.set_mode("x", "adapting")
+    for _ in range(10):
+        b.feedback(b.step(obs(target_seen=1.0, f_x=0.3)).action)
+    assert u.mean_reward == 1.0 and u.iterations == 9
+    assert (u.learner.sweeps > 0) is sweeps
+
+
 def test_rolling_mean_of_the_last_20_rewards() -> None:
     b = follower()
     u = b.unit("x")

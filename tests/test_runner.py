@@ -210,6 +210,28 @@ def test_a_run_from_converged_weights_skips_the_learning(
     assert task["steps"] <= 60  # a window of 20 rewards and a few steps to settle
 
 
+def test_an_adapting_dof_keeps_learning_from_its_greedy_actions(
+    learned_yaw: dict[str, Any], make_mission: Any, tmp_path: Path
+) -> None:
+    tasks = [{"name": "work", "adapt": [YAW], "idle": ["target_following.x"],
+              "until": [{"steps": 40}]}]  # fmt: skip
+    # Sweeping at every step (by default only while the rewards fall short).
+    every_step = "behaviors.target_following.dofs.yaw.sonql.adapt_below=null"
+    loaded = load_mission(make_mission(tmp_path, tasks), [every_step])
+    run = MissionRun(loaded, RunOptions(seed=6, out=tmp_path / "run", weights=learned_yaw["dir"]))
+    learner = run.layer.unit(YAW).learner
+    states, actions = q_grid()
+    start_q, start_iterations = learner.q(states, actions), learner.iterations
+    summary = run.run().summary
+    cols = read_telemetry(tmp_path / "run" / "telemetry.csv")
+    assert set(cols[f"{YAW}.mode"]) == {"adapting"}
+    assert set(cols[f"{YAW}.explore"]) == {"0"}  # 40 steps at epsilon 0.3 would explore
+    assert learner.iterations > start_iterations + 20  # it observed its samples...
+    assert not np.allclose(learner.q(states, actions), start_q)  # ... and swept them
+    # The summary's learning iterations are those of the learning mode (the papers').
+    assert summary["learning"][YAW]["learning_iterations"] == 0
+
+
 def test_weights_without_any_checkpoint_are_refused(write_mission: Any, tmp_path: Path) -> None:
     (tmp_path / "empty").mkdir()
     with pytest.raises(FileNotFoundError, match=r"target_following\.yaw\.pt"):

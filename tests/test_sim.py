@@ -413,11 +413,24 @@ def test_circle_from_off_circle_without_jump() -> None:
     mover = TargetMover(Target(position=[0.0, 0.0, 0.6]), tank, np.random.default_rng(0))
     mover.set_motion(CircleMotion(type="circle", radius=1.5, speed=0.3))
     prev = mover.position
-    for _ in range(200):
+    for _ in range(250):
         mover.step(0.1)
         assert np.linalg.norm(mover.position - prev) <= 0.03 + 1e-12
         prev = mover.position
     assert math.hypot(prev[0], prev[1]) == pytest.approx(1.5)
+
+
+def test_circle_is_joined_on_a_spiral() -> None:
+    """Off the circle, the target closes the radial gap at a quarter of its speed while it
+    goes around (clockwise from above), so it never heads straight at the wall side."""
+    tank = TankGeometry(URIS_TANK)
+    mover = TargetMover(Target(position=[0.5, 0.0, 0.6]), tank, np.random.default_rng(0))
+    mover.set_motion(CircleMotion(type="circle", radius=1.5, speed=0.2, clockwise=True))
+    mover.step(0.1)
+    p = mover.position
+    assert math.hypot(p[0], p[1]) == pytest.approx(0.505)  # 0.25 * 0.02 m radially
+    assert math.hypot(p[0] - 0.5, p[1]) == pytest.approx(0.02, rel=0.01)  # at its speed
+    assert p[1] > 0.0  # and around, in the circle's sense
 
 
 def test_waypoints() -> None:

@@ -5,10 +5,11 @@ Learning protocol, per step and per DOF (the runner calls ``step`` then ``feedba
 1. ``step(obs)`` reads the state ``s_{t+1}`` and the reward ``r_{t+1}`` from the readings.
    If the activation rule held both now and at the previous step (the state is
    meaningless while the target is unseen), the transition is valid: ``reward`` is set and,
-   in ``learning`` mode, ``observe(s_t, a_t, r_{t+1}, s_{t+1})`` and ``learn()`` run, where
-   ``a_t`` is the action executed after the previous step (fed back, not proposed: Q-learning
-   is off-policy, so the DOF learns while other behaviors control). Then it proposes an
-   action: epsilon-greedy (``learning``), greedy (``greedy``) or 0 (``idle``).
+   in ``learning`` and ``adapting`` modes, ``observe(s_t, a_t, r_{t+1}, s_{t+1})`` and
+   ``learn()`` run, where ``a_t`` is the action executed after the previous step (fed back,
+   not proposed: Q-learning is off-policy, so the DOF learns while other behaviors control).
+   Then it proposes an action: epsilon-greedy (``learning``), greedy (``adapting``,
+   ``greedy``) or 0 (``idle``).
 2. ``feedback(executed)`` stores the executed component of each DOF as ``a_t``. Without a
    feedback (the behavior was not coordinated) the next step observes nothing.
 
@@ -40,8 +41,13 @@ if TYPE_CHECKING:
 
 __all__ = ["MODES", "REWARD_WINDOW", "DofMode", "LearnedBehavior", "LearnedDof", "RewardFunction"]
 
-DofMode = Literal["learning", "greedy", "idle"]
-MODES: tuple[DofMode, ...] = ("learning", "greedy", "idle")
+#: What a learned DOF does in a task: learn from epsilon-greedy actions (``learning``), keep
+#: learning from its greedy actions (``adapting``), act greedily from frozen weights
+#: (``greedy``), or output nothing (``idle``).
+DofMode = Literal["learning", "adapting", "greedy", "idle"]
+MODES: tuple[DofMode, ...] = ("learning", "adapting", "greedy", "idle")
+#: The modes in which a DOF observes its samples and sweeps its database.
+LEARNING_MODES: frozenset[DofMode] = frozenset({"learning", "adapting"})
 #: Rewards the rolling mean runs over (the papers' Fig. 17/12 measure).
 REWARD_WINDOW = models.CONVERGENCE_WINDOW
 
@@ -203,18 +209,23 @@ class LearnedDof:
             self._ring[self.rewards_seen % REWARD_WINDOW] = r
             self.rewards_seen += 1
             self._mean = None
-            if self._mode == "learning" and self.executed is not None:
+            if self._mode in LEARNING_MODES and self.executed is not None:
                 self._learner.observe(self.state, self.executed, r, s)
-                if not self._learner.background_running:
+                if not self._learner.background_running and self._sweeps_now():
                     self._learner.learn()
         self.state, self.valid, self.executed = s, holds, None
         if not holds or self._mode == "idle":
             self.proposed, self.exploratory = 0.0, False
         else:
             self.proposed, self.exploratory = self._learner.act_info(
-                s, greedy=self._mode == "greedy"
+                s, greedy=self._mode != "learning"
             )
         return self.proposed
+
+    def _sweeps_now(self) -> bool:
+        """Learning sweeps at every step; adapting while the rewards are below the bar."""
+        below = self.spec.sonql.adapt_below
+        return self._mode == "learning" or below is None or self.mean_reward < below
 
     def feedback(self, executed: float) -> None:
         """The executed action of this DOF: the ``a_t`` of the next learning sample."""

@@ -220,12 +220,17 @@ class _Checker:
                     self.add(
                         (*path, "behaviors", j), f"'{name}' has no priority: add it to priority"
                     )
-        for key in ("learn", "idle"):
+        for key in ("learn", "adapt", "idle"):
             for j, ref in enumerate(getattr(task, key)):
                 self.dof_ref(ref, (*path, key, j))
-        for j, ref in enumerate(task.idle):
-            if ref in task.learn:
-                self.add((*path, "idle", j), f"'{ref}' is both learned and idle in this task")
+        for key, earlier in (("adapt", ("learn",)), ("idle", ("learn", "adapt"))):
+            for j, ref in enumerate(getattr(task, key)):
+                for other in earlier:
+                    if ref in getattr(task, other):
+                        self.add(
+                            (*path, key, j),
+                            f"'{ref}' is in both '{other}' and '{key}' of this task",
+                        )
         for key in ("until", "abort"):
             for j, cond in enumerate(getattr(task, key)):
                 at: Path = (*path, key, j)

@@ -201,6 +201,15 @@ class SonqlSpec(StrictModel):
     sweeps_per_step: PosInt | None = Field(
         None, description="Database sweeps per behavior step in deterministic mode."
     )
+    adapt_below: float | None = Field(
+        0.95,
+        allow_inf_nan=False,
+        description=(
+            "In a task's 'adapt' list, the DOF sweeps its database (deterministic mode) only "
+            "while the mean of its last 20 rewards is below this: a policy that earns its "
+            "rewards costs no learning. null: at every step, as when it learns."
+        ),
+    )
 
 
 class SonqlDof(StrictModel):
@@ -483,7 +492,16 @@ class Task(StrictModel):
     behaviors: list[str] | None = Field(
         None, description="Active behaviors (default: every behavior in priority)."
     )
-    learn: list[DofRef] = Field([], description="sonql DOFs that learn in this task.")
+    learn: list[DofRef] = Field(
+        [], description="sonql DOFs that learn in this task (epsilon-greedy actions)."
+    )
+    adapt: list[DofRef] = Field(
+        [],
+        description=(
+            "sonql DOFs that keep learning online from their own greedy actions (no "
+            "exploration), as the papers' learning thread does while the behavior works."
+        ),
+    )
     idle: list[DofRef] = Field(
         [], description="sonql DOFs that output no action in this task (not yet learned)."
     )

@@ -20,6 +20,10 @@ from missionkit.sim.world import TankGeometry
 
 FloatArray = npt.NDArray[np.float64]
 
+#: A target off its circle joins it on a spiral, this fraction of its speed radial: straight
+#: at the circle it could run into a vehicle that has its back to the wall.
+_JOIN_RADIAL = 0.25
+
 
 class TargetMover:
     """Moves the target point, always inside the tank, all randomness from ``rng``.
@@ -27,8 +31,8 @@ class TargetMover:
     - static: stays put.
     - circle: horizontal circle at the target's depth. ``clockwise`` is as seen from above
       the tank (looking down +z), i.e. the angle grows from +x toward +y, the sense a
-      positive yaw rate turns the vehicle. A target off the circle first moves radially to
-      it at ``speed`` (no jump), then circles from its current angle around the center.
+      positive yaw rate turns the vehicle. A target off the circle joins it on a spiral at
+      ``speed`` (no jump; a quarter of it radial), then circles around the center.
     - waypoints: straight legs at ``speed`` from the current position; after the last
       point it starts over (``loop``) or stops there.
     - random_walk: horizontal, at constant depth and ``speed``; the heading diffuses with
@@ -119,8 +123,11 @@ class TargetMover:
         rho = math.hypot(self._x - self._cx, self._y - self._cy)
         gap = self._radius - rho
         if abs(gap) > 1e-9:
-            move = min(abs(gap), float(m.speed) * dt)
+            ds = float(m.speed) * dt
+            move = min(abs(gap), _JOIN_RADIAL * ds)
             rho += math.copysign(move, gap)
+            if rho > 1e-9:
+                self._angle += math.copysign(math.sqrt(ds * ds - move * move) / rho, self._omega)
         else:
             self._angle += self._omega * dt
             rho = self._radius

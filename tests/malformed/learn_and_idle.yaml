@@ -1,5 +1,5 @@
 # a DOF both learned and idle in one task
-# expect: 29:12: tasks.0.idle.0: 'target_following.yaw' is both learned and idle in this task
+# expect: 29:12: tasks.0.idle.0: 'target_following.yaw' is in both 'learn' and 'idle' of this task
 name: m
 vehicle: uris
 world:
