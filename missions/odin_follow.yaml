@@ -116,6 +116,7 @@ tasks:
     until: [{converged: {dof: tracking.x, window: 40}}]
     timeout: 560
   - name: follow
+    adapt: [tracking.x, tracking.y, tracking.z]   # learning goes on, greedy (as URIS)
     events:
       - at: 0.0
         target_motion:
