@@ -1,9 +1,10 @@
 """What the papers report, measured over many seeds of the shipped missions.
 
-    python benchmarks/reproduce.py [--seeds 16] [--workers 2]
+    python benchmarks/reproduce.py [--seeds 16] [--first-seed 0] [--workers 2]
 
 Prints one markdown table per mission (the README's results come from it) and writes every
-run's summary to benchmarks/out/reproduce.json.
+run's summary to benchmarks/out/reproduce.json. ``--first-seed`` checks seeds the missions
+were not tuned on (tuning on seeds 0-63 and counting them flatters the result).
 """
 
 from __future__ import annotations
@@ -36,7 +37,8 @@ def _stats(values: list[int]) -> str:
 def report(name: str, runs: list[dict[str, Any]]) -> str:
     refs, test_task = MISSIONS[name]
     n = len(runs)
-    lines = [f"### {name} ({n} seeds)", "", "| measure | value |", "|---|---|"]
+    first, last = runs[0]["seed"], runs[-1]["seed"]
+    lines = [f"### {name} ({n} seeds, {first}-{last})", "", "| measure | value |", "|---|---|"]
     ok = sum(r["outcome"] == "success" for r in runs)
     lines.append(f"| missions that succeed | {ok}/{n} |")
     for ref in refs:
@@ -64,7 +66,8 @@ def report(name: str, runs: list[dict[str, Any]]) -> str:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__)
-    ap.add_argument("--seeds", type=int, default=16)
+    ap.add_argument("--seeds", type=int, default=16, help="how many seeds")
+    ap.add_argument("--first-seed", type=int, default=0, help="the first seed")
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--missions", nargs="*", default=list(MISSIONS))
     args = ap.parse_args()
@@ -72,7 +75,8 @@ def main() -> None:
     results: dict[str, list[dict[str, Any]]] = {}
     for name in args.missions:
         path = str(ROOT / "missions" / f"{name}.yaml")
-        results[name] = sweep(path, range(args.seeds), workers=args.workers)
+        seeds = range(args.first_seed, args.first_seed + args.seeds)
+        results[name] = sweep(path, seeds, workers=args.workers)
         print(report(name, results[name]), flush=True)
     (OUT / "reproduce.json").write_text(json.dumps(results, indent=1) + "\n")
 
