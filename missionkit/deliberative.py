@@ -105,19 +105,17 @@ class ActiveTask:
         wanted = set(order)
         #: Active behaviors, highest priority first (the HHCN tree of this task).
         self.priority: list[str] = [b for b in mission.priority if b in wanted]
-        self.modes: dict[str, DofMode] = {}
-        for name, spec in mission.behaviors.items():
-            for dof in getattr(spec, "dofs", {}) or {}:
-                ref = f"{name}.{dof}"
-                self.modes[ref] = (
-                    "learning"
-                    if ref in task.learn
-                    else "adapting"
-                    if ref in task.adapt
-                    else "idle"
-                    if ref in task.idle
-                    else "greedy"
-                )
+        lists: tuple[tuple[DofMode, list[str]], ...] = (
+            ("learning", task.learn),
+            ("adapting", task.adapt),
+            ("idle", task.idle),
+        )
+        listed = {ref: mode for mode, refs in lists for ref in refs}
+        self.modes: dict[str, DofMode] = {
+            f"{name}.{dof}": listed.get(f"{name}.{dof}", "greedy")
+            for name, spec in mission.behaviors.items()
+            for dof in getattr(spec, "dofs", {}) or {}
+        }
         self._reward_sums: dict[str, tuple[float, int]] = {}
         # id(condition) -> its full form and its own reward window (two conditions on one
         # DOF may use different windows).

@@ -131,6 +131,7 @@ class LearnedDof:
         self.reward_fn = RewardFunction(spec.reward)
         self.seed = seed
         self._learner = build_learner(spec, seed)
+        self._adapt_below = spec.sonql.adapt_below
         self._mode: DofMode = "greedy"
         self._ring = np.zeros(REWARD_WINDOW)
         self.reset()
@@ -224,7 +225,7 @@ class LearnedDof:
 
     def _sweeps_now(self) -> bool:
         """Learning sweeps at every step; adapting while the rewards are below the bar."""
-        below = self.spec.sonql.adapt_below
+        below = self._adapt_below
         return self._mode == "learning" or below is None or self.mean_reward < below
 
     def feedback(self, executed: float) -> None:
