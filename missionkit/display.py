@@ -147,13 +147,16 @@ def summary_table(summary: dict[str, Any]) -> Group:
     learn.add_column("DOF", no_wrap=True)
     learn.add_column("converged after", justify="right")
     learn.add_column("learned for", justify="right")
+    learn.add_column("adapted for", justify="right")
     learn.add_column("final mean20", justify="right")
     for ref, d in summary["learning"].items():
         conv = d["iterations_to_converge"]
+        adapted = d.get("adapting_iterations", 0)
         learn.add_row(
             ref,
             "not converged" if conv is None else f"{conv} it.",
             f"{d['learning_iterations']} it.",
+            f"{adapted} it." if adapted else "-",
             _fmt(d["final_mean_reward"]),
         )
     safety = summary["safety"]

@@ -109,10 +109,13 @@ class _DofRecord:
     """Per learned DOF bookkeeping for the summary (independent of any one task).
 
     ``iterations`` counts SONQL iterations: learning samples assembled while the DOF
-    learns (the target seen in both frames), as the papers count them.
+    learns (the target seen in both frames), as the papers count them; ``adapting`` the
+    samples of the tasks in which it adapts (kept apart: they are not the papers'
+    learning period).
     """
 
     iterations: int = 0
+    adapting: int = 0
     converged_at: int | None = None
     learning: RewardWindow = field(default_factory=lambda: RewardWindow(CONVERGENCE_WINDOW))
 
@@ -278,9 +281,12 @@ class MissionRun:
             if r is None:
                 continue
             rec = self.records[ref]
-            if self.task.modes.get(ref) == "learning":
+            mode = self.task.modes.get(ref)
+            if mode == "learning":
                 rec.iterations += 1
                 rec.learning.push(r)
+            elif mode == "adapting":
+                rec.adapting += 1
         facts = StepFacts(seen, new_collisions, wall, rewards)
         # 7. telemetry (only for a run directory to write it to)
         row = None if self.dir is None else self._row(obs, readings, responses, final, facts)
@@ -484,6 +490,7 @@ class MissionRun:
             learning[ref] = {
                 "iterations_to_converge": rec.converged_at,
                 "learning_iterations": rec.iterations,
+                "adapting_iterations": rec.adapting,
                 "final_mean_reward": None if math.isnan(final) else round(final, 4),
                 "diverged": self.layer.divergence_reason(ref),
             }

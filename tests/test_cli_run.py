@@ -223,6 +223,37 @@ def test_without_quiet_the_summary_is_shown(write_mission: Any, tmp_path: Path) 
     assert f"run directory: {out}" in output
 
 
+def test_the_summary_table_says_how_long_each_dof_learned_and_adapted() -> None:
+    from rich.console import Console
+
+    from missionkit.display import summary_table
+
+    def dof(conv: int | None, learned: int, adapted: int) -> dict[str, Any]:
+        return {
+            "iterations_to_converge": conv,
+            "learning_iterations": learned,
+            "adapting_iterations": adapted,
+            "final_mean_reward": 0.9,
+            "diverged": None,
+        }
+
+    s = {
+        "mission": "m", "seed": 1, "outcome": "success", "sim_time_s": 9.0,
+        "wall_time_s": 0.1, "real_time_factor": 90.0, "steps": 30, "tasks": [],
+        "learning": {"b.x": dof(12, 40, 0), "b.yaw": dof(None, 70, 123)},
+        "safety": {"min_wall_distance_m": 0.5, "collisions": 0},
+    }  # fmt: skip
+    console = Console(record=True, width=120)
+    console.print(summary_table(s))
+    lines = console.export_text().splitlines()
+    head = next(line for line in lines if "adapted for" in line)
+    assert head.index("learned for") < head.index("adapted for") < head.index("final mean20")
+    x = next(line for line in lines if line.strip().startswith("b.x"))
+    yaw = next(line for line in lines if line.strip().startswith("b.yaw"))
+    assert x.split()[1:] == ["12", "it.", "40", "it.", "-", "0.90"]
+    assert yaw.split()[1:] == ["not", "converged", "70", "it.", "123", "it.", "0.90"]
+
+
 def test_default_run_directory_is_under_runs(
     write_mission: Any, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:

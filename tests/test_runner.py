@@ -228,8 +228,11 @@ def test_an_adapting_dof_keeps_learning_from_its_greedy_actions(
     assert set(cols[f"{YAW}.explore"]) == {"0"}  # 40 steps at epsilon 0.3 would explore
     assert learner.iterations > start_iterations + 20  # it observed its samples...
     assert not np.allclose(learner.q(states, actions), start_q)  # ... and swept them
-    # The summary's learning iterations are those of the learning mode (the papers').
-    assert summary["learning"][YAW]["learning_iterations"] == 0
+    # The summary's learning iterations are those of the learning mode (the papers');
+    # the adapting ones are counted apart, one per sample the learner observed.
+    record = summary["learning"][YAW]
+    assert record["learning_iterations"] == 0
+    assert record["adapting_iterations"] == learner.iterations - start_iterations
 
 
 def test_weights_without_any_checkpoint_are_refused(write_mission: Any, tmp_path: Path) -> None:
