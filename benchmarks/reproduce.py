@@ -3,7 +3,8 @@
     python benchmarks/reproduce.py [--seeds 16] [--first-seed 0] [--workers 2]
 
 Prints one markdown table per mission (the README's results come from it) and writes every
-run's summary to benchmarks/out/reproduce.json. ``--first-seed`` checks seeds the missions
+run's summary to benchmarks/out/reproduce.json (after each mission; the missions not run
+keep their last results there). ``--first-seed`` checks seeds the missions
 were not tuned on (tuning on seeds 0-63 and counting them flatters the result).
 """
 
@@ -16,6 +17,7 @@ from pathlib import Path
 from typing import Any
 
 from missionkit.sweep import sweep, task_mean
+from missionkit.telemetry import write_atomic
 
 ROOT = Path(__file__).resolve().parent.parent
 OUT = Path(__file__).resolve().parent / "out"
@@ -72,13 +74,18 @@ def main() -> None:
     ap.add_argument("--missions", nargs="*", default=list(MISSIONS))
     args = ap.parse_args()
     OUT.mkdir(exist_ok=True)
-    results: dict[str, list[dict[str, Any]]] = {}
+    out = OUT / "reproduce.json"
+    # The missions not run this time keep their last results.
+    try:
+        results: dict[str, list[dict[str, Any]]] = json.loads(out.read_text())
+    except (OSError, ValueError):
+        results = {}
     for name in args.missions:
         path = str(ROOT / "missions" / f"{name}.yaml")
         seeds = range(args.first_seed, args.first_seed + args.seeds)
         results[name] = sweep(path, seeds, workers=args.workers)
         print(report(name, results[name]), flush=True)
-    (OUT / "reproduce.json").write_text(json.dumps(results, indent=1) + "\n")
+        write_atomic(out, json.dumps(results, indent=1) + "\n")
 
 
 if __name__ == "__main__":
