@@ -60,6 +60,14 @@ def report(name: str, runs: list[dict[str, Any]]) -> str:
             )
     walls = [r["safety"]["min_wall_distance_m"] for r in runs]
     lines.append(f"| minimum wall distance | {min(walls):.3f} m |")
+    in_test = [
+        t["min_wall_distance_m"]
+        for r in runs
+        for t in r["tasks"]
+        if t["name"] == test_task and t.get("min_wall_distance_m") is not None
+    ]
+    if in_test:
+        lines.append(f"| minimum wall distance in {test_task} | {min(in_test):.3f} m |")
     lines.append(f"| collisions | {sum(r['safety']['collisions'] for r in runs)} |")
     rtf = [r["real_time_factor"] for r in runs if r.get("real_time_factor")]
     lines.append(f"| real-time factor (learning on) | median {statistics.median(rtf):.0f}x |")

@@ -8,6 +8,7 @@ task is over and why.
 
 from __future__ import annotations
 
+import math
 from collections import deque
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -101,6 +102,7 @@ class ActiveTask:
         self.seen_streak = 0
         self.lost_streak = 0
         self.collisions = 0
+        self.min_wall = math.inf  # the true hull-to-wall distance, after each step
         order = task.behaviors if task.behaviors is not None else mission.priority
         wanted = set(order)
         #: Active behaviors, highest priority first (the HHCN tree of this task).
@@ -153,6 +155,7 @@ class ActiveTask:
     def record(self, facts: StepFacts) -> None:
         self.steps += 1
         self.collisions += facts.new_collisions
+        self.min_wall = min(self.min_wall, facts.wall_distance)
         if facts.target_seen:
             self.seen_streak += 1
             self.lost_streak = 0

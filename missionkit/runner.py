@@ -358,6 +358,7 @@ class MissionRun:
             "duration_s": round(self.t - task.start_s, 6),
             "steps": task.steps,
             "collisions": task.collisions,
+            "min_wall_distance_m": round(task.min_wall, 6) if task.steps else None,
         }
         means = task.mean_rewards()
         if means:

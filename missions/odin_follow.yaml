@@ -39,6 +39,9 @@ behaviors:
             - {variable: f_x, interval: [-0.15, 0.15], reward: 1}
             - {variable: f_x, interval: [-0.4, 0.4], reward: 0}
           default: -1
+          lost: -1               # assumption (the papers are silent): losing the target
+                                 # is a sample too, (s, a, -1, s), or pushing it out of view
+                                 # would cost nothing the learner sees
         sonql:
           alpha: 0.05            # Table I: alpha = 0.05
           gamma: 0.9             # Table I: gamma = 0.9
@@ -53,6 +56,7 @@ behaviors:
             - {variable: f_y, interval: [-0.2, 0.2], reward: 1}
             - {variable: f_y, interval: [-0.5, 0.5], reward: 0}
           default: -1
+          lost: -1               # assumption, as for x
         sonql:
           alpha: 0.05            # Table I
           gamma: 0.9
@@ -67,6 +71,7 @@ behaviors:
             - {variable: f_z, interval: [-0.2, 0.2], reward: 1}
             - {variable: f_z, interval: [-0.4, 0.4], reward: 0}
           default: -1
+          lost: -1               # assumption, as for x
         sonql:
           alpha: 0.05            # Table I
           gamma: 0.9

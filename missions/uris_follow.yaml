@@ -45,6 +45,9 @@ behaviors:
             - {variable: f_x, interval: [0.4, 0.5], reward: 0}   #  else r = -1"
             - {variable: f_x, interval: [0.0, 0.1], reward: 0}
           default: -1
+          lost: -1               # assumption (the papers are silent): losing the target
+                                 # is a sample too, (s, a, -1, s), or pushing it out of view
+                                 # would cost nothing the learner sees
         sonql:
           alpha: 0.1             # Table 1: alpha = 0.1
           gamma: 0.9             # Table 1: gamma = 0.9
@@ -61,6 +64,7 @@ behaviors:
             - {variable: f_y, interval: [-0.2, 0.2], reward: 1}
             - {variable: f_y, interval: [-0.4, 0.4], reward: 0}
           default: -1
+          lost: -1               # assumption, as for x
         sonql:
           alpha: 0.1             # Table 1
           gamma: 0.9             # Table 1

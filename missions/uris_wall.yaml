@@ -44,6 +44,9 @@ behaviors:
             - {variable: f_x, interval: [0.4, 0.5], reward: 0}
             - {variable: f_x, interval: [0.0, 0.1], reward: 0}
           default: -1
+          lost: -1               # assumption (the papers are silent): losing the target
+                                 # is a sample too, (s, a, -1, s), or pushing it out of view
+                                 # would cost nothing the learner sees
         sonql:                   # Table 1: alpha 0.1, gamma 0.9, epsilon 0.3, 6 neurons, 50 samples
           alpha: 0.1
           gamma: 0.9
@@ -58,6 +61,7 @@ behaviors:
             - {variable: f_y, interval: [-0.2, 0.2], reward: 1}
             - {variable: f_y, interval: [-0.4, 0.4], reward: 0}
           default: -1
+          lost: -1               # assumption, as for x
         sonql:
           alpha: 0.1
           gamma: 0.9

@@ -258,7 +258,7 @@ def test_activation_rules() -> None:
 # --------------------------------------------------------------------------- sonql
 
 
-def dof_spec(**sonql: Any) -> models.SonqlDof:
+def dof_spec(lost: float | None = None, **sonql: Any) -> models.SonqlDof:
     return models.SonqlDof.model_validate(
         {
             "state": ["f_x", "df_x"],
@@ -269,14 +269,15 @@ def dof_spec(**sonql: Any) -> models.SonqlDof:
                     {"variable": "f_x", "interval": [0.0, 0.1], "reward": 0.0},
                 ],
                 "default": -1.0,
+                "lost": lost,
             },
             "sonql": {"alpha": 0.1, "gamma": 0.9, "epsilon": 0.3, **sonql},
         }
     )
 
 
-def follower(seed: int = 0, **sonql: Any) -> LearnedBehavior:
-    spec = models.SonqlBehavior(type="sonql", dofs={"x": dof_spec(**sonql)})
+def follower(seed: int = 0, lost: float | None = None, **sonql: Any) -> LearnedBehavior:
+    spec = models.SonqlBehavior(type="sonql", dofs={"x": dof_spec(lost, **sonql)})
     return LearnedBehavior("follow", spec, URIS, seed)
 
 
@@ -339,6 +340,37 @@ def test_learning_uses_the_executed_action() -> None:
     b.feedback(np.array([0.0, 0.0, 0.0]))
     b.step(obs(target_seen=1.0, f_x=0.2))
     assert len(db) == 1 and u.reward is None
+
+
+@pytest.mark.parametrize(
+    ("mode", "samples"), [("learning", 1), ("adapting", 1), ("greedy", 0), ("idle", 0)]
+)
+def test_losing_the_target_is_a_sample_with_a_lost_reward(mode: str, samples: int) -> None:
+    """(s_t, a_t, lost, s_t): the action after which the target left the view, as if the
+    vehicle had stayed where it last saw it."""
+    b = follower(lost=-0.5)
+    u = b.unit("x")
+    db = u.learner.database
+    b.set_mode("x", mode)  # type: ignore[arg-type]
+    b.step(obs(target_seen=1.0, f_x=0.6, df_x=0.1))
+    b.feedback(np.array([-0.4, 0.0, 0.0]))
+    b.step(obs(target_seen=0.0))  # lost after a_t = -0.4
+    assert len(db) == samples
+    if samples:
+        np.testing.assert_allclose(db.matrix[0], [0.6, 0.1, -0.4, -0.5, 0.6, 0.1])
+    assert u.reward is None and u.rewards_seen == 0  # not a reward of the regions
+    b.feedback(np.zeros(3))
+    b.step(obs(target_seen=0.0))  # still lost: no state to learn from
+    b.feedback(np.zeros(3))
+    b.step(obs(target_seen=1.0, f_x=0.3))  # found again: a new episode begins
+    assert len(db) == samples
+    # Without a lost reward (the papers' protocol), losing the target is no sample.
+    b = follower()
+    b.set_mode("x", mode)  # type: ignore[arg-type]
+    b.step(obs(target_seen=1.0, f_x=0.6))
+    b.feedback(np.array([-0.4, 0.0, 0.0]))
+    b.step(obs(target_seen=0.0))
+    assert len(b.unit("x").learner.database) == 0
 
 
 def test_idle_outputs_zero_and_greedy_does_not_learn() -> None:

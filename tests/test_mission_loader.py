@@ -138,13 +138,14 @@ def test_malformed_file_reports_exactly_its_expectations(path: Path) -> None:
 def test_file_part_is_the_path_as_given(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     text = (MISSIONS / "uris_follow.yaml").read_text(encoding="utf-8")
     lines = text.splitlines(keepends=True)
-    assert lines[64].strip().startswith("alpha: 0.1")  # the yaw DOF's learning rate
-    lines[64] = lines[64].replace("alpha: 0.1", "alpha: -0.1")
+    # The second learning rate of the file is the yaw DOF's.
+    i = [n for n, line in enumerate(lines) if line.strip().startswith("alpha: 0.1")][1]
+    lines[i] = lines[i].replace("alpha: 0.1", "alpha: -0.1")
     (tmp_path / "uris_follow.yaml").write_text("".join(lines), encoding="utf-8")
     monkeypatch.chdir(tmp_path)
     (d,) = problems("uris_follow.yaml")
     assert d.format() == (
-        "uris_follow.yaml:65:18: behaviors.target_following.dofs.yaw.sonql.alpha: "
+        f"uris_follow.yaml:{i + 1}:18: behaviors.target_following.dofs.yaw.sonql.alpha: "
         "must be > 0 (got -0.1)"
     )
 

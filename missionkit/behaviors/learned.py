@@ -8,6 +8,9 @@ Learning protocol, per step and per DOF (the runner calls ``step`` then ``feedba
    in ``learning`` and ``adapting`` modes, ``observe(s_t, a_t, r_{t+1}, s_{t+1})`` and
    ``learn()`` run, where ``a_t`` is the action executed after the previous step (fed back,
    not proposed: Q-learning is off-policy, so the DOF learns while other behaviors control).
+   If the rule held at the previous step but not now (the target was lost) and the reward
+   spec has a ``lost`` reward, the sample is ``(s_t, a_t, lost, s_t)``: without it, an
+   action that pushes the target out of view has no consequence the learner could see.
    Then it proposes an action: epsilon-greedy (``learning``), greedy (``adapting``,
    ``greedy``) or 0 (``idle``).
 2. ``feedback(executed)`` stores the executed component of each DOF as ``a_t``. Without a
@@ -132,6 +135,7 @@ class LearnedDof:
         self.seed = seed
         self._learner = build_learner(spec, seed)
         self._adapt_below = spec.sonql.adapt_below
+        self._lost = spec.reward.lost
         self._mode: DofMode = "greedy"
         self._ring = np.zeros(REWARD_WINDOW)
         self.reset()
@@ -210,10 +214,9 @@ class LearnedDof:
             self._ring[self.rewards_seen % REWARD_WINDOW] = r
             self.rewards_seen += 1
             self._mean = None
-            if self._mode in LEARNING_MODES and self.executed is not None:
-                self._learner.observe(self.state, self.executed, r, s)
-                if not self._learner.background_running and self._sweeps_now():
-                    self._learner.learn()
+            self._learn(r, s)
+        elif self.valid and self._lost is not None:
+            self._learn(self._lost, self.state)  # lost after a_t: as if it stayed at s_t
         self.state, self.valid, self.executed = s, holds, None
         if not holds or self._mode == "idle":
             self.proposed, self.exploratory = 0.0, False
@@ -222,6 +225,13 @@ class LearnedDof:
                 s, greedy=self._mode != "learning"
             )
         return self.proposed
+
+    def _learn(self, r: float, s_next: FloatArray) -> None:
+        """Observe ``(s_t, a_t, r, s_next)`` and sweep, in the modes that learn."""
+        if self._mode in LEARNING_MODES and self.executed is not None:
+            self._learner.observe(self.state, self.executed, r, s_next)
+            if not self._learner.background_running and self._sweeps_now():
+                self._learner.learn()
 
     def _sweeps_now(self) -> bool:
         """Learning sweeps at every step; adapting while the rewards are below the bar."""

@@ -181,6 +181,15 @@ class RewardSpec(StrictModel):
 
     regions: list[Region] = Field(min_length=1)
     default: FiniteFloat = Field(-1.0, description="Reward when no region matches.")
+    lost: FiniteFloat | None = Field(
+        None,
+        description=(
+            "Reward of the step in which the behavior's activation condition stops holding "
+            "(the target leaves the camera's view): the DOF learns the sample (s, a, lost, s), "
+            "losing the target counted as staying where it was last seen (the recovery "
+            "turns back toward that side). null: no sample, as in the papers."
+        ),
+    )
 
 
 class DatabaseSpec(StrictModel):
