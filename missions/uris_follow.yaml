@@ -121,7 +121,9 @@ tasks:
       - target_following.x       # sweeping while the mean of the last 20 rewards is below
                                  # 0.95 (sonql.adapt_below; assumption: a policy that earns
                                  # its rewards is left alone)
-    events:
-      - at: 0.0                  # assumption: a 1.2 m circle at 5 cm/s
-        target_motion: {type: circle, center: [0.0, 0.0], radius: 1.2, speed: 0.05}
+    events:                      # assumption: a 0.8 m circle at 5 cm/s. Trailing ~0.9 m
+      - at: 0.0                  # behind it, the vehicle stays within ~1.7 m of the center,
+        target_motion: {type: circle, center: [0.0, 0.0], radius: 0.8, speed: 0.05}
+        # about where the repulsion begins (1.63 m); a vehicle outside a 1.2 m circle was
+        # pressed into the wall's zone (X followed in 250/256 seeds, 253/256 with 0.8 m)
     until: [{duration: 180}]
