@@ -19,7 +19,9 @@ It also times the SONQL learner itself (``act`` and one sweep, with
 ``--against PKG_DIR`` compares with another copy of the package (a directory holding a
 ``missionkit/`` folder, e.g. the code before a change): the script runs itself in
 subprocesses, alternately on that copy and on this one, keeps the best of each and
-prints them side by side. Writes ``benchmarks/out/runner.json``.
+prints them side by side. Each copy runs its own ``missions/`` when PKG_DIR has them (a
+change may change the mission language too), else this checkout's (``--missions-dir``).
+Writes ``benchmarks/out/runner.json``.
 """
 
 from __future__ import annotations
@@ -186,11 +188,13 @@ def instrumented(probe: Probe) -> Iterator[None]:
             setattr(cls, method, fn)
 
 
-def run_once(mission: str, seed: int, out: bool, max_sim_time: float | None) -> dict[str, float]:
+def run_once(
+    missions_dir: Path, mission: str, seed: int, out: bool, max_sim_time: float | None
+) -> dict[str, float]:
     from missionkit.mission.loader import load_mission
     from missionkit.runner import MissionRun, RunOptions
 
-    loaded = load_mission(MISSIONS / f"{mission}.yaml")
+    loaded = load_mission(missions_dir / f"{mission}.yaml")
     with tempfile.TemporaryDirectory() as tmp:
         target = Path(tmp) / "run" if out else None
         run = MissionRun(loaded, RunOptions(seed=seed, out=target, max_sim_time=max_sim_time))
@@ -260,13 +264,14 @@ def measure(args: argparse.Namespace) -> dict[str, Any]:
     import missionkit
 
     results: dict[str, Any] = {"package": str(Path(next(iter(missionkit.__path__))).resolve())}
+    results["missions_dir"] = str(args.missions_dir.resolve())
     results["learner"] = learner_costs(args.quick)
     results["python"] = sys.version.split()[0]
     for mission in args.missions:
         best: dict[str, dict[str, float]] = {}
         for _ in range(args.repeat):
             for key, out in (("out=None", False), ("out=dir", True)):
-                r = run_once(mission, args.seed, out, args.max_sim_time)
+                r = run_once(args.missions_dir, mission, args.seed, out, args.max_sim_time)
                 if key not in best or r["cpu_s"] < best[key]["cpu_s"]:
                     best[key] = r
         entry: dict[str, Any] = {"runs": best}
@@ -298,11 +303,12 @@ def print_results(columns: list[tuple[str, dict[str, Any]]], missions: list[str]
             print(
                 f"  {'x real time per CPU s, ' + key:34s}" + "".join(_fmt(x["rtf_cpu"]) for x in rs)
             )
-        r0 = columns[0][1][mission]["runs"]["out=None"]
-        print(
-            f"  sim {r0['sim_s']:.1f} s, {r0['steps']:.0f} behavior steps,"
-            f" {r0['sweeps']:.0f} sweeps (clean runs: best of the repeats)"
-        )
+        for name, r in columns:
+            r0 = r[mission]["runs"]["out=None"]
+            print(
+                f"  {name}: sim {r0['sim_s']:.1f} s, {r0['steps']:.0f} behavior steps,"
+                f" {r0['sweeps']:.0f} sweeps (clean runs: best of the repeats)"
+            )
         if "breakdown" not in columns[0][1][mission]:
             continue
         bds = [r[mission]["breakdown"] for _, r in columns]
@@ -347,6 +353,9 @@ def main() -> None:
         help="clock of the breakdown: process CPU time (default; other processes do not"
         " count, ~1 us more per timed call) or wall time",
     )
+    parser.add_argument(
+        "--missions-dir", type=Path, default=MISSIONS, help="where the mission files are"
+    )
     parser.add_argument("--against", type=Path, default=None, help="baseline package directory")
     parser.add_argument("--rounds", type=int, default=2, help="alternations with --against")
     parser.add_argument("--json", action="store_true", help="print the results as JSON only")
@@ -367,11 +376,15 @@ def main() -> None:
             "base": {**os.environ, "PYTHONPATH": str(args.against.resolve())},
             "this": {**os.environ, "PYTHONPATH": str(HERE.parent)},
         }
+        # Each copy runs its own missions when it has them (the mission language may differ).
+        base_missions = args.against / "missions"
+        dirs = {"base": base_missions if base_missions.is_dir() else args.missions_dir}
+        dirs["this"] = args.missions_dir
         collected: dict[str, list[dict[str, Any]]] = {"base": [], "this": []}
         for _ in range(args.rounds):
             for name, env in envs.items():
                 proc = subprocess.run(
-                    [sys.executable, __file__, *argv, "--json"],
+                    [sys.executable, __file__, *argv, "--missions-dir", str(dirs[name]), "--json"],
                     env=env,
                     check=True,
                     capture_output=True,
