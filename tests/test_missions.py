@@ -51,7 +51,16 @@ def test_uris_wall_repulsion_stops_the_backing_vehicle(tmp_path: Path) -> None:
     assert s["outcome"] == "success", s["tasks"]
     assert s["safety"]["collisions"] == 0
     assert s["safety"]["min_wall_distance_m"] > 0.05
+    # Per task too: the run's minimum is the least of the tasks', each from the telemetry.
     cols = read_telemetry(tmp_path / "run" / "telemetry.csv")
+    tasks = {t["name"]: t["min_wall_distance_m"] for t in s["tasks"]}
+    assert min(tasks.values()) == s["safety"]["min_wall_distance_m"]
+    for name, least in tasks.items():
+        walls = [
+            float(w) for w, t in zip(cols["wall_distance"], cols["task"], strict=True) if t == name
+        ]
+        assert least == pytest.approx(min(walls), abs=1e-6), name
+    assert tasks["target_close"] > 0.05
     last = np.array(cols["task"]) == "target_close"
     tail = np.flatnonzero(last)[-50:]  # the last 15 s of the test
 
