@@ -11,6 +11,7 @@ were not tuned on (tuning on seeds 0-63 and counting them flatters the result).
 from __future__ import annotations
 
 import argparse
+import collections
 import json
 import statistics
 from pathlib import Path
@@ -43,6 +44,15 @@ def report(name: str, runs: list[dict[str, Any]]) -> str:
     lines = [f"### {name} ({n} seeds, {first}-{last})", "", "| measure | value |", "|---|---|"]
     ok = sum(r["outcome"] == "success" for r in runs)
     lines.append(f"| missions that succeed | {ok}/{n} |")
+    ended = collections.Counter(
+        f"{t['name']} ({t['outcome']})"
+        for r in runs
+        for t in r["tasks"]
+        if t["outcome"] != "success"
+    )
+    if ended:
+        failed = ", ".join(f"{k}: {v}" for k, v in sorted(ended.items()))
+        lines.append(f"| tasks that did not succeed | {failed} |")
     for ref in refs:
         its = [r["learning"][ref]["iterations_to_converge"] for r in runs]
         conv = [i for i in its if i is not None]
