@@ -29,7 +29,9 @@ behaviors:
   wall_avoidance:                # 000 §IV-B: preprogrammed repulsion "to avoid any physical
     type: repulsion              # damage to the vehicle", from the positioning system
     safety_distance: 0.2         # assumption: fully active 0.2 m from the wall
-    influence_distance: 0.45     # assumption: starts acting 0.45 m from the wall
+    influence_distance: 0.55     # assumption: starts acting 0.55 m from the wall (at 0.45 m
+                                 # a vehicle turning at speed along it came within 0.048 m of
+                                 # it in 1 of 384 seeds; 0.166 m at 0.55, learning unchanged)
   teleoperation:                 # 000 §IV-B: commands from the operator's HMI (scripted here)
     type: teleoperation
   target_following:              # Table 1 of the 001/002 papers

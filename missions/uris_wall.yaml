@@ -30,7 +30,7 @@ behaviors:
   wall_avoidance:
     type: repulsion
     safety_distance: 0.2         # assumption (as in uris_follow)
-    influence_distance: 0.45     # assumption
+    influence_distance: 0.55     # assumption (as in uris_follow)
   target_following:
     type: sonql
     activation: {when: target_seen}   # Table 1 (001/002)
