@@ -378,8 +378,10 @@ def main() -> None:
         }
         # Each copy runs its own missions when it has them (the mission language may differ).
         base_missions = args.against / "missions"
-        dirs = {"base": base_missions if base_missions.is_dir() else args.missions_dir}
-        dirs["this"] = args.missions_dir
+        dirs = {
+            "base": base_missions if base_missions.is_dir() else args.missions_dir,
+            "this": args.missions_dir,
+        }
         collected: dict[str, list[dict[str, Any]]] = {"base": [], "this": []}
         for _ in range(args.rounds):
             for name, env in envs.items():

@@ -151,7 +151,7 @@ def summary_table(summary: dict[str, Any]) -> Group:
     learn.add_column("final mean20", justify="right")
     for ref, d in summary["learning"].items():
         conv = d["iterations_to_converge"]
-        adapted = d.get("adapting_iterations", 0)
+        adapted = d["adapting_iterations"]
         learn.add_row(
             ref,
             "not converged" if conv is None else f"{conv} it.",

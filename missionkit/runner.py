@@ -157,12 +157,12 @@ class MissionRun:
         self.t = 0.0
         self.steps = 0
         self.collisions = 0
-        self.min_wall = math.inf
         self.last_wall = math.inf
         self.target_seen = False
         self.stop_requested = threading.Event()
         self.wall_start = 0.0
         self.task: ActiveTask | None = None
+        self.tasks_run: list[ActiveTask] = []  # every task started, the current one last
         self.coordinator: Coordinator | None = None
         self.task_results: list[dict[str, Any]] = []
         self.dir: RunDirectory | None = None
@@ -270,7 +270,6 @@ class MissionRun:
         self.collisions += new_collisions
         # The safety record uses the true position, not the measured one.
         wall = self.tank.wall_distance(self.vehicle.eta[:3], self.vehicle.hull_radius)
-        self.min_wall = min(self.min_wall, wall)
         self.last_wall = wall
         seen = bool(readings.get("target_seen", 0.0))
         self.target_seen = seen
@@ -336,6 +335,7 @@ class MissionRun:
     def _start_task(self, index: int) -> ActiveTask:
         task = ActiveTask(self.mission.tasks[index], self.mission, self.t)
         self.task = task
+        self.tasks_run.append(task)
         self.coordinator = build_coordinator(
             self.mission.coordinator, task.priority, len(self.dofs)
         )
@@ -403,6 +403,11 @@ class MissionRun:
             activations=activations,
             action=action,
         )
+
+    @property
+    def min_wall(self) -> float:
+        """The least true hull-to-wall distance so far (the tasks keep their own)."""
+        return min((task.min_wall for task in self.tasks_run), default=math.inf)
 
     def request_stop(self) -> None:
         """Ask the run to end after the current step (signal handlers call this)."""

@@ -220,17 +220,15 @@ class _Checker:
                     self.add(
                         (*path, "behaviors", j), f"'{name}' has no priority: add it to priority"
                     )
+        listed_in: dict[str, str] = {}  # DOF ref -> the first mode list naming it
         for key in ("learn", "adapt", "idle"):
             for j, ref in enumerate(getattr(task, key)):
                 self.dof_ref(ref, (*path, key, j))
-        for key, earlier in (("adapt", ("learn",)), ("idle", ("learn", "adapt"))):
-            for j, ref in enumerate(getattr(task, key)):
-                for other in earlier:
-                    if ref in getattr(task, other):
-                        self.add(
-                            (*path, key, j),
-                            f"'{ref}' is in both '{other}' and '{key}' of this task",
-                        )
+                other = listed_in.setdefault(ref, key)
+                if other != key:
+                    self.add(
+                        (*path, key, j), f"'{ref}' is in both '{other}' and '{key}' of this task"
+                    )
         for key in ("until", "abort"):
             for j, cond in enumerate(getattr(task, key)):
                 at: Path = (*path, key, j)
