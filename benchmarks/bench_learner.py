@@ -2,8 +2,10 @@
 
 Prints microseconds per call, best of several repeats (the least disturbed by other
 processes), for the control path (``act``) and the learning path (one sweep of a full
-50-sample database), next to two alternatives that were considered: the same network
-in plain numpy, and the sweep written with torch autograd + ``torch.optim.SGD``.
+50-sample database; both compiled with numba, ``missionkit.learning.network``), next to
+two alternatives that were considered: the same network in plain numpy, and the sweep
+written with torch autograd + ``torch.optim.SGD``. (The hand-written torch sweep shipped
+before the numba one is measured side by side with ``bench_runner.py --against``.)
 Not a test: numbers depend on the machine and its load.
 """
 
@@ -171,8 +173,11 @@ def main() -> None:
         bg.stop_background()
     lat.sort()
 
+    import numba
+
     print(
-        f"SONQL per-call cost (torch {torch.__version__}, {torch.get_num_threads()} thread,"
+        f"SONQL per-call cost (numba {numba.__version__}, torch {torch.__version__},"
+        f" {torch.get_num_threads()} thread,"
         f" float64, hidden {list(agent.settings.hidden)}, {len(agent.actions)} actions)"
     )
     print(f"{'call':<52} {'best us':>9} {'median us':>10}")

@@ -218,12 +218,12 @@ CLOCKS: dict[str, Callable[[], float]] = {"cpu": time.process_time, "wall": time
 
 
 def breakdown(
-    mission: str, seed: int, max_sim_time: float | None, clock: str = "cpu"
+    missions_dir: Path, mission: str, seed: int, max_sim_time: float | None, clock: str = "cpu"
 ) -> dict[str, Any]:
     """One instrumented run: per component, calls, self us per step, inclusive us per call."""
     probe = Probe(CLOCKS[clock])
     with instrumented(probe):
-        clean = run_once(mission, seed, True, max_sim_time)
+        clean = run_once(missions_dir, mission, seed, True, max_sim_time)
     steps = [max(1, n) for n in probe.steps]
     out: dict[str, Any] = {"steps": probe.steps, "wall_s": clean["wall_s"], "components": {}}
     out["step_us"] = [1e6 * t / n for t, n in zip(probe.step_time, steps, strict=True)]
@@ -276,7 +276,9 @@ def measure(args: argparse.Namespace) -> dict[str, Any]:
                     best[key] = r
         entry: dict[str, Any] = {"runs": best}
         if not args.no_breakdown:
-            entry["breakdown"] = breakdown(mission, args.seed, args.max_sim_time, args.clock)
+            entry["breakdown"] = breakdown(
+                args.missions_dir, mission, args.seed, args.max_sim_time, args.clock
+            )
         results[mission] = entry
     return results
 

@@ -8,6 +8,7 @@ needs it, so ``validate`` and ``schema`` stay quick.
 
 from __future__ import annotations
 
+import contextlib
 import io
 import json
 import sys
@@ -261,8 +262,12 @@ def run(
     if weights is not None and not weights.is_dir():
         print_plain(f"--weights: {weights} is not a run directory", err)
         raise typer.Exit(EXIT_INVALID)
+    # Building the learners loads their compiled kernels; the first time on a machine
+    # numba compiles them (~10 s), and a person should see why nothing moves yet.
+    preparing = "preparing the run (the first run on a machine compiles the learner)"
     try:
-        mission_run = MissionRun(loaded, RunOptions(seed, target, realtime, weights))
+        with contextlib.nullcontext() if quiet else out.status(preparing):
+            mission_run = MissionRun(loaded, RunOptions(seed, target, realtime, weights))
     except (OSError, ValueError) as e:
         print_plain(f"--weights: {weights}: {e}" if weights is not None else f"{file}: {e}", err)
         raise typer.Exit(EXIT_INVALID) from None

@@ -183,14 +183,14 @@ def test_shipped_missions_match_the_schema(path: Path) -> None:
 # --------------------------------------------------------------------------- processes
 
 
-def test_validate_does_not_import_torch() -> None:
+def test_validate_does_not_import_torch_or_numba() -> None:
     code = (
         "import sys, missionkit.cli as c\n"
         "try:\n"
         f"    c.app(['validate', {str(SHIPPED[0])!r}])\n"
         "except SystemExit as e:\n"
         "    assert e.code == 0, e.code\n"
-        "assert 'torch' not in sys.modules\n"
+        "assert 'torch' not in sys.modules and 'numba' not in sys.modules\n"
         "print('ok')\n"
     )
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)

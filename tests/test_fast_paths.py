@@ -1,8 +1,8 @@
 """The fast paths of the hot loop give exactly (bit for bit) what the plain code gives.
 
 Each test holds a fast path against the straightforward formulation it replaced: the CSV
-cell text, the CSV line, the positioning noise drawn in one call, the SONQL sweep written
-into preallocated buffers (and its greedy action), the lazily computed control force.
+cell text, the CSV line, the positioning noise drawn in one call, the lazily computed
+control force. (The compiled SONQL sweep is held to autograd in ``test_learning.py``.)
 """
 
 from __future__ import annotations
@@ -13,11 +13,8 @@ import math
 from pathlib import Path
 
 import numpy as np
-import pytest
-import torch
 import yaml
 
-from missionkit.learning import SONQL
 from missionkit.mission.models import VehicleStart
 from missionkit.mission.profile import PositioningSpec, VehicleProfile
 from missionkit.profiles import builtin_profile_path
@@ -94,71 +91,6 @@ def test_positioning_noise_in_one_call_is_the_three_normal_calls() -> None:
             if noises[2] > 0.0:
                 n += ref.normal(0.0, noises[2], 4)
             assert eta_m.tolist() == e.tolist() and nu_m.tolist() == n.tolist()
-
-
-def plain_sweep(agent: SONQL) -> torch.Tensor:
-    """One sweep as plain torch calls (fresh tensors, no buffers): the training weights
-    it gives, as a flat vector in the learner's layout."""
-    st = agent.settings
-    sd, res = st.state_dim, st.action_resolution
-    flat = agent._train.clone()
-    grad = torch.zeros_like(flat)
-    layers, grads = agent._layout.views(flat), agent._layout.views(grad)
-    fwd = [(w.t(), b) for w, b in layers]
-    data = torch.from_numpy(agent.database.snapshot())
-    n = data.shape[0]
-    grid = torch.from_numpy(agent.actions.copy())
-    w1_t, b1 = fwd[0]
-    pre = torch.addmm(b1, data[:, sd + 2 :], w1_t[:sd]).unsqueeze(1)
-    a = torch.tanh_(pre + torch.outer(grid, w1_t[sd])).view(n * res, -1)
-    for w_t, b in fwd[1:-1]:
-        a = torch.tanh(torch.addmm(b, a, w_t))
-    q_next = torch.mv(a, layers[-1][0].view(-1)).view(n, res).amax(dim=1).add_(fwd[-1][1])
-    target = torch.add(data[:, sd + 1], q_next, alpha=st.gamma)
-    acts = [data[:, : sd + 1]]
-    for w_t, b in fwd[:-1]:
-        acts.append(torch.tanh(torch.addmm(b, acts[-1], w_t)))
-    err = torch.addmm(fwd[-1][1], acts[-1], fwd[-1][0]).view(-1).sub_(target)
-    delta = (err / n).view(n, 1)
-    for i in range(len(layers) - 1, -1, -1):
-        gw, gb = grads[i]
-        torch.mm(delta.t(), acts[i], out=gw)
-        torch.sum(delta, dim=0, out=gb)
-        if i:
-            delta = torch.mm(delta, layers[i][0]).mul_(1.0 - acts[i] * acts[i])
-    return flat.add_(grad, alpha=-st.alpha)
-
-
-def plain_greedy_index(agent: SONQL, s: np.ndarray) -> int:
-    x = torch.from_numpy(np.column_stack([np.tile(s, (len(agent.actions), 1)), agent.actions]))
-    layers = [(w.t(), b) for w, b in agent._layout.views(agent._published.clone())]
-    for w_t, b in layers[:-1]:
-        x = torch.tanh(torch.addmm(b, x, w_t))
-    return int(torch.argmax(torch.addmm(layers[-1][1], x, layers[-1][0]).view(-1)))
-
-
-@pytest.mark.parametrize(
-    ("hidden", "state_dim", "size"), [([6], 2, 50), ([6], 2, 7), ([4, 3], 3, 20), ([1], 1, 50)]
-)
-def test_sweep_is_bit_for_bit_the_plain_torch_sweep(
-    hidden: list[int], state_dim: int, size: int
-) -> None:
-    agent = SONQL.from_settings(
-        hidden=hidden, state_dim=state_dim, database_size=size, density=0.05, seed=4
-    )
-    rng = np.random.default_rng(2)
-    s = rng.uniform(-1, 1, state_dim)
-    for step in range(60):
-        a = agent.act(s)
-        s2 = np.clip(s + rng.normal(0.0, 0.3, state_dim), -1, 1)
-        agent.observe(s, a, float(rng.integers(-1, 2)), s2)
-        for _ in range(1 + step % 3):  # several sweeps on one database copy, too
-            expected = plain_sweep(agent)
-            assert agent.learn(1) == 1
-            assert torch.equal(agent._train, expected)
-            assert torch.equal(agent._published, expected)
-        assert agent.greedy_action(s2) == agent.actions[plain_greedy_index(agent, s2)]
-        s = s2
 
 
 def test_control_force_is_the_allocation_of_the_last_thrusts() -> None:

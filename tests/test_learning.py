@@ -21,7 +21,7 @@ import torch
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from missionkit.learning import SONQL, LearnerDiverged, SampleDatabase, SONQLSettings
+from missionkit.learning import SONQL, LearnerDiverged, SampleDatabase, SONQLSettings, sonql
 
 State = np.ndarray
 Policy = Callable[[State], float]
@@ -257,17 +257,55 @@ def autograd_sweep(agent: SONQL) -> dict[str, torch.Tensor]:
     return {k: (p - st_.alpha * p.grad).detach() for k, p in params.items()}  # type: ignore[operator]
 
 
-@pytest.mark.parametrize("hidden", [[6], [4, 3]])
-def test_sweep_matches_autograd_reference(hidden: list[int]) -> None:
-    agent = SONQL.from_settings(hidden=hidden, seed=2)
-    fill(agent, 40)
-    agent.learn(3)
-    expected = autograd_sweep(agent)
-    assert agent.learn(1) == 1
-    got = agent.state_dict()
-    for k, v in expected.items():
-        torch.testing.assert_close(got[k], v, rtol=1e-10, atol=1e-12)
-    assert agent.sweeps == 4 and agent.updates == 4 and math.isfinite(agent.last_loss)
+@pytest.mark.parametrize(
+    ("hidden", "state_dim", "size"), [([6], 2, 50), ([6], 2, 7), ([4, 3], 3, 20), ([1], 1, 50)]
+)
+def test_sweep_matches_autograd_reference(hidden: list[int], state_dim: int, size: int) -> None:
+    """Every sweep of a learner acting and observing, several on one database, against
+    autograd; the greedy action is one of highest Q under the reference network."""
+    agent = SONQL.from_settings(
+        hidden=hidden, state_dim=state_dim, database_size=size, density=0.05, seed=4
+    )
+    rng = np.random.default_rng(2)
+    s = rng.uniform(-1, 1, state_dim)
+    for step in range(40):
+        a = agent.act(s)
+        s2 = np.clip(s + rng.normal(0.0, 0.3, state_dim), -1, 1)
+        agent.observe(s, a, float(rng.integers(-1, 2)), s2)
+        for _ in range(1 + step % 3):
+            expected = autograd_sweep(agent)
+            assert agent.learn(1) == 1
+            got = agent.state_dict()
+            for k, v in expected.items():
+                torch.testing.assert_close(got[k], v, rtol=1e-10, atol=1e-12)
+        q_ref = reference_q(agent, np.tile(s2, (len(agent.actions), 1)), agent.actions)
+        np.testing.assert_allclose(agent.q_values(s2), q_ref, rtol=1e-12, atol=1e-12)
+        best = agent.greedy_action(s2)
+        assert q_ref[list(agent.actions).index(best)] >= q_ref.max() - 1e-12
+        s = s2
+    assert agent.sweeps == sum(1 + step % 3 for step in range(40))
+    assert math.isfinite(agent.last_loss)
+
+
+def reference_q(agent: SONQL, states: np.ndarray, actions: np.ndarray) -> np.ndarray:
+    """Q from the state dict with plain numpy (tanh hidden layers, linear output)."""
+    params = {k: v.numpy() for k, v in agent.state_dict().items()}
+    x = np.column_stack([states, actions])
+    for i in range(len(agent.settings.hidden)):
+        x = np.tanh(x @ params[f"hidden.{i}.weight"].T + params[f"hidden.{i}.bias"])
+    return (x @ params["output.weight"].T + params["output.bias"]).reshape(-1)
+
+
+@pytest.mark.parametrize("scale", [1.0, 40.0, 400.0, 4000.0])
+def test_q_over_the_grid_holds_for_large_weights(scale: float) -> None:
+    """The grid's factored tanh, and its fallback where exp(2x) could overflow."""
+    agent = SONQL.from_settings(hidden=[6], seed=5)
+    agent.load_state_dict({k: v * scale for k, v in agent.state_dict().items()})
+    for s in np.random.default_rng(3).uniform(-1, 1, (20, 2)):
+        q = agent.q_values(s)
+        q_ref = reference_q(agent, np.tile(s, (len(agent.actions), 1)), agent.actions)
+        np.testing.assert_allclose(q, q_ref, rtol=1e-12, atol=1e-12 * scale)
+        assert np.all(np.isfinite(q))
 
 
 def test_learn_counts_and_empty_database() -> None:
@@ -388,7 +426,14 @@ def test_divergence_guard_restores_last_good_weights(monkeypatch: pytest.MonkeyP
     agent.learn(4)
     good = agent.state_dict()
     sweeps = agent.sweeps
-    monkeypatch.setattr(SONQL, "_scale_error", staticmethod(lambda err, n: err * math.nan))
+    real_sweep = sonql.sweep
+
+    def poisoned(data: np.ndarray, w: np.ndarray, *rest: object) -> tuple[float, float, float]:
+        _, q_peak, _ = real_sweep(data, w, *rest)
+        w[:] = math.nan  # a sweep gone wrong: NaN weights and loss
+        return math.nan, q_peak, math.nan
+
+    monkeypatch.setattr(sonql, "sweep", poisoned)
     assert agent.learn(3) == 0
     assert agent.diverged and agent.sweeps == sweeps
     for k, v in agent.state_dict().items():

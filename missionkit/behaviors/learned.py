@@ -96,7 +96,7 @@ class RewardFunction:
 
 
 def build_learner(spec: models.SonqlDof, seed: int) -> SONQL:
-    """A fresh SONQL learner from a DOF's spec (imports torch on first use)."""
+    """A fresh SONQL learner from a DOF's spec (imports torch and numba on first use)."""
     from missionkit.learning.sonql import SONQL
 
     s = spec.sonql

@@ -1,8 +1,8 @@
 """Online learning of behaviors: SONQL and its sample database (REFERENCE §3).
 
-Importing this package does not import torch: :class:`SampleDatabase` is numpy-only and
-:class:`SONQL` (with its settings and errors) is loaded on first attribute access, so the
-CLI's validate/schema commands stay fast.
+Importing this package does not import torch: :class:`SampleDatabase` needs only numpy
+and numba, and :class:`SONQL` (with its settings and errors) is loaded on first attribute
+access, so the CLI's validate/schema commands stay fast.
 """
 
 from __future__ import annotations

@@ -1,19 +1,22 @@
 """The SONQL learning-sample database (density replacement, capped, oldest out).
 
-numpy only, so that importing it never pulls in torch. Samples live in one preallocated
+numpy and numba, never torch. Samples live in one preallocated
 ``(capacity, 2 * state_dim + 2)`` float64 matrix whose columns are
 ``[s..., a, r, s_next...]``, kept oldest first: the ``(s, a, r)`` part the replacement
 rule measures is then one contiguous column block, and a learning sweep can take the
 whole database with a single copy. Not thread-safe by itself: :class:`SONQL` guards it
-with its lock.
+with its lock. The replacement rule is one compiled loop (:func:`_insert`): in numpy it
+took ~10 array calls per sample, a tenth of a URIS behavior step.
 """
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
+from numba import njit
 from numpy.typing import ArrayLike, NDArray
 
 FloatArray = NDArray[np.float64]
@@ -30,9 +33,43 @@ def finite_vector(name: str, value: ArrayLike, size: int) -> FloatArray:
         raise ValueError(f"{name} must be numeric, got {value!r}") from exc
     if arr.size != size:
         raise ValueError(f"{name} must have {size} element(s), got {arr.size}")
-    if not np.isfinite(arr).all():
+    if not all(map(math.isfinite, arr.tolist())):  # a few values: cheaper than np.isfinite
         raise ValueError(f"{name} must be finite, got {arr.tolist()}")
     return arr
+
+
+@njit(cache=True, nogil=True)
+def _insert(
+    data: FloatArray, seq: IntArray, n: int, row: FloatArray, key: int, density2: float, number: int
+) -> tuple[int, int, int]:
+    """Drop the rows within ``sqrt(density2)`` of ``row`` in its first ``key`` columns
+    (keeping the order of the rest), drop the oldest if still full, append ``row``.
+    Returns (new length, rows dropped by density, rows dropped because full)."""
+    removed = 0
+    if density2 > 0.0:
+        kept = 0
+        for i in range(n):
+            d2 = 0.0
+            for c in range(key):
+                diff = data[i, c] - row[c]
+                d2 += diff * diff
+            if d2 >= density2:
+                if kept != i:
+                    data[kept] = data[i]
+                    seq[kept] = seq[i]
+                kept += 1
+        removed = n - kept
+        n = kept
+    evicted = 0
+    if n == data.shape[0]:
+        for i in range(n - 1):
+            data[i] = data[i + 1]
+            seq[i] = seq[i + 1]
+        n -= 1
+        evicted = 1
+    data[n] = row
+    seq[n] = number
+    return n + 1, removed, evicted
 
 
 def _finite_scalar(name: str, value: Any) -> float:
@@ -41,7 +78,7 @@ def _finite_scalar(name: str, value: Any) -> float:
         x = float(value)
     except (TypeError, ValueError) as exc:
         raise ValueError(f"{name} must be a number, got {value!r}") from exc
-    if not np.isfinite(x):
+    if not math.isfinite(x):
         raise ValueError(f"{name} must be finite, got {x}")
     return x
 
@@ -108,27 +145,12 @@ class SampleDatabase:
 
     def insert_row(self, row: FloatArray) -> int:
         """Apply the replacement rule and append a row from :meth:`make_row`."""
-        n = self._n
-        removed = 0
-        if n and self._density2 > 0.0:
-            diff = self._data[:n, : self._key] - row[: self._key]
-            keep = np.einsum("ij,ij->i", diff, diff) >= self._density2
-            k = int(np.count_nonzero(keep))
-            if k < n:
-                removed = n - k
-                self._data[:k] = self._data[:n][keep]
-                self._seq[:k] = self._seq[:n][keep]
-                n = k
-        if n == self.capacity:
-            self._data[:-1] = self._data[1:]
-            self._seq[:-1] = self._seq[1:]
-            n -= 1
-            self.evicted += 1
-        self._data[n] = row
-        self._seq[n] = self.added
-        self._n = n + 1
+        self._n, removed, evicted = _insert(
+            self._data, self._seq, self._n, row, self._key, self._density2, self.added
+        )
         self.added += 1
         self.replaced += removed
+        self.evicted += evicted
         return removed
 
     def clear(self) -> None:
@@ -198,3 +220,8 @@ class SampleDatabase:
         db.replaced = int(state["replaced"])
         db.evicted = int(state["evicted"])
         return db
+
+
+def warm_up() -> None:
+    """Compile (or load from the disk cache) the replacement rule, so no run pays it."""
+    SampleDatabase(1, 1, 0.1).add([0.0], 0.0, 0.0, [0.0])

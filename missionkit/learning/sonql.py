@@ -7,23 +7,24 @@ moves every stored sample one plain gradient step toward ``r + gamma * max_a' Q(
 
 Design notes (why it looks like this):
 
-* float64 throughout: the database is float64 numpy, so tensors are zero-copy views of
-  it. At these sizes a call costs mostly torch's per-op overhead; float32 would only
-  speed up the tanh of a sweep's target pass (~10% of a sweep, measured).
-* Gradients are written out by hand for the MLP (checked against autograd in the tests)
-  and all weights live in one flat tensor: a sweep is ~15 tiny torch ops with no autograd
-  graph, so it costs a fraction of the autograd version, and "are the weights finite?",
-  "publish" and "restore" are single ops. Every tensor a sweep writes is preallocated
-  (:class:`_SweepBuffers`); the steps that round alike in any library run in numpy on
-  views of the same memory, so a sweep costs half the plain torch code and gives the
-  same bits (``tests/test_fast_paths.py`` holds it to that).
+* The network's arithmetic (the grid forward of ``act``, the sweep with its hand-written
+  backpropagation) is compiled with numba in :mod:`missionkit.learning.network`; this
+  class holds the state around it: the database, the two weight copies, the locks, the
+  random generator, the divergence guard, checkpoints. At the papers' sizes a torch
+  sweep cost ~25 calls of a few microseconds each, ten times its arithmetic; compiled
+  it is one call, ~5x cheaper (``benchmarks/RESULTS.md``). torch stays for what it is
+  good at here: the seeded initialization (as ``torch.nn.Linear``), the ``state_dict``
+  named like ``nn.Linear`` layers, and the checkpoint file (``torch.save``, loaded with
+  ``weights_only``). The tests hold the sweep to torch autograd.
+* float64 throughout, all weights in one flat vector: "are the weights finite?",
+  "publish" and "restore" are single copies.
 * Two weight copies: the *training* weights (only ever touched by the thread holding the
   training lock) and the *published* weights (read by ``act``/``q``, guarded by the data
   lock). A sweep publishes only after its result passed the divergence check, so the
   published copy is always the last good one and restoring after a divergence is a copy.
 * ``torch.set_num_threads(settings.torch_threads)`` is called on construction (default 1,
-  a process-wide setting): the matrices are far too small to gain from intra-op threads,
-  and the machines running this are shared. Pass ``torch_threads=None`` to leave it.
+  a process-wide setting): torch's work here is far too small to gain from intra-op
+  threads, and the machines running this are shared. ``torch_threads=None`` leaves it.
 * Deterministic mode is the default: ``learn()`` runs a fixed ``sweeps_per_step`` sweeps
   and all randomness comes from generators seeded with ``seed``, so the same calls give
   bit-for-bit the same weights and actions on one machine. Thread mode
@@ -40,7 +41,7 @@ import os
 import tempfile
 import threading
 import time
-from collections.abc import Iterator, Mapping, Sequence
+from collections.abc import Iterator, Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -49,7 +50,9 @@ import numpy as np
 import torch
 from numpy.typing import ArrayLike, NDArray
 
+from missionkit.learning import database, network
 from missionkit.learning.database import SampleDatabase, finite_vector
+from missionkit.learning.network import Layout, forward, grid_q, sweep
 
 __all__ = ["CHECKPOINT_FORMAT", "SONQL", "LearnerDiverged", "SONQLSettings"]
 
@@ -60,12 +63,9 @@ FloatArray = NDArray[np.float64]
 CHECKPOINT_FORMAT = "missionkit.sonql"
 CHECKPOINT_VERSION = 1
 
-_DTYPE = torch.float64
 # Divergence bound on |Q| in units of the largest possible return max(1, max|r|)/(1-gamma):
 # a learner ten times beyond what any policy could earn has certainly lost its footing.
 _Q_LIMIT_FACTOR = 10.0
-#: The largest element (NaN if any is NaN), without ``ndarray.max``'s Python-level wrapper.
-_amax = np.maximum.reduce
 
 
 class LearnerDiverged(RuntimeError):
@@ -151,129 +151,12 @@ class SONQLSettings:
         return cls(**dict(d))
 
 
-class _Layout:
-    """Where each layer's weight matrix and bias live inside one flat parameter vector."""
-
-    def __init__(self, sizes: Sequence[int]) -> None:
-        self.sizes = list(sizes)  # [inputs, hidden..., 1]
-        self.slices: list[tuple[int, int, int, int]] = []  # (w_start, w_end, b_end, fan_out)
-        offset = 0
-        for fan_in, fan_out in zip(self.sizes[:-1], self.sizes[1:], strict=True):
-            w_end = offset + fan_in * fan_out
-            b_end = w_end + fan_out
-            self.slices.append((offset, w_end, b_end, fan_out))
-            offset = b_end
-        self.numel = offset
-        n_hidden = len(self.sizes) - 2
-        self.names = [f"hidden.{i}" for i in range(n_hidden)] + ["output"]
-
-    def views(self, flat: torch.Tensor) -> list[tuple[torch.Tensor, torch.Tensor]]:
-        """(W, b) views, W shaped (fan_out, fan_in) like ``torch.nn.Linear``."""
-        out = []
-        fan_ins = self.sizes[:-1]
-        for (start, w_end, b_end, fan_out), fan_in in zip(self.slices, fan_ins, strict=True):
-            out.append((flat[start:w_end].view(fan_out, fan_in), flat[w_end:b_end]))
-        return out
-
-
-def _transposed(
-    layers: list[tuple[torch.Tensor, torch.Tensor]],
-) -> list[tuple[torch.Tensor, torch.Tensor]]:
-    """(W^T, b) views for :func:`_forward`, made once: a view costs a torch op per call."""
-    return [(w.t(), b) for w, b in layers]
-
-
-def _forward(layers_t: list[tuple[torch.Tensor, torch.Tensor]], x: torch.Tensor) -> torch.Tensor:
-    """Q for each row of ``x`` (rows ``[s..., a]``) from (W^T, b) views: tanh, then linear."""
-    a = x
-    for w_t, b in layers_t[:-1]:
-        a = torch.tanh(torch.addmm(b, a, w_t))
-    w_t, b = layers_t[-1]
-    return torch.addmm(b, a, w_t).view(-1)
-
-
-class _SweepBuffers:
-    """Preallocated tensors for sweeps over up to ``capacity`` samples.
-
-    Every tensor a sweep writes is made once, here, and written with ``out=``; the steps
-    that round the same in any library (elementwise products and sums, the guard's
-    largest ``|value|``) run in numpy on views of the same memory, which costs a fraction
-    of a torch call on arrays this small. Whatever could round differently (the matrix
-    products, tanh, the fused ``r + gamma * q``, the sums over samples) stays in torch,
-    so a sweep gives the same bits as the plain torch code. The views of the first ``n``
-    rows are made once per ``n`` (:meth:`views`: a view is a torch call too).
-    """
-
-    def __init__(self, sizes: Sequence[int], res: int, capacity: int) -> None:
-        sd = sizes[0] - 1
-        self.sd, self.res, self.capacity = sd, res, capacity
-        self.hidden = list(sizes[1:-1])
-        self.data = torch.empty((capacity, 2 * sd + 2), dtype=_DTYPE)
-        # Training pass: each hidden layer's activations and backpropagated error, the
-        # output (then its error) and the error scaled into dLoss/dQ.
-        self.acts = [torch.empty((capacity, h), dtype=_DTYPE) for h in self.hidden]
-        self.deltas = [torch.empty((capacity, h), dtype=_DTYPE) for h in self.hidden]
-        self.out = torch.empty((capacity, 1), dtype=_DTYPE)
-        self.delta_out = torch.empty((capacity, 1), dtype=_DTYPE)
-        self.scratch = np.empty((capacity, max(self.hidden)), dtype=np.float64)
-        # Target pass over the action grid: (n, res, h) activations, Q(s', a'), its max.
-        self.pre = torch.empty((capacity, self.hidden[0]), dtype=_DTYPE)
-        self.grid_acts = [torch.empty((capacity * res, h), dtype=_DTYPE) for h in self.hidden]
-        self.q_all = torch.empty(capacity * res, dtype=_DTYPE)
-        self.q_next = torch.empty(capacity, dtype=_DTYPE)
-        self.target = torch.empty(capacity, dtype=_DTYPE)
-        self._views: dict[int, _SweepViews] = {}
-
-    def views(self, n: int) -> _SweepViews:
-        v = self._views.get(n)
-        if v is None:
-            v = self._views[n] = _SweepViews(self, n)
-        return v
-
-
-class _SweepViews:
-    """The first ``n`` rows of every :class:`_SweepBuffers` tensor, with numpy views."""
-
-    def __init__(self, buf: _SweepBuffers, n: int) -> None:
-        sd, res, h1 = buf.sd, buf.res, buf.hidden[0]
-        data = buf.data[:n]
-        self.data_np: FloatArray = data.numpy()
-        self.state_action = data[:, : sd + 1]
-        self.reward = data[:, sd + 1]
-        self.reward_np: FloatArray = self.data_np[:, sd + 1]
-        self.next_state = data[:, sd + 2 :]
-        self.acts = [a[:n] for a in buf.acts]
-        self.acts_np: list[FloatArray] = [a.numpy() for a in self.acts]
-        self.deltas = [d[:n] for d in buf.deltas]
-        self.deltas_t = [d.t() for d in self.deltas]
-        self.deltas_np: list[FloatArray] = [d.numpy() for d in self.deltas]
-        self.scratch: list[FloatArray] = [buf.scratch[:n, :h] for h in buf.hidden]
-        self.out = buf.out[:n]
-        self.out_np: FloatArray = self.out.numpy()
-        self.err = self.out.view(-1)
-        self.err_np: FloatArray = self.err.numpy()
-        self.delta_out = buf.delta_out[:n]
-        self.delta_out_t = self.delta_out.t()
-        self.delta_out_np: FloatArray = self.delta_out.numpy()
-        self.pre = buf.pre[:n]
-        self.pre_3d = self.pre.unsqueeze(1)  # (n, 1, h1): broadcasts against the grid
-        self.grid_acts = [g[: n * res] for g in buf.grid_acts]
-        self.grid_act1_3d = self.grid_acts[0].view(n, res, h1)
-        self.q_all = buf.q_all[: n * res]
-        self.q_all_2d = self.q_all.view(n, res)
-        self.q_next = buf.q_next[:n]
-        self.q_next_np: FloatArray = self.q_next.numpy()
-        self.target = buf.target[:n]
-        self.target_np: FloatArray = self.target.numpy()
-
-
 class SONQL:
     """One SONQL learner: epsilon-greedy actions, a sample database, Q-network sweeps.
 
     Thread-safe for one control thread (``act``/``observe``/``q``/``save``) plus learning
-    sweeps from ``learn`` or the background thread. The gradients are written by hand, so
-    the sweeps run in ``torch.inference_mode``: no autograd bookkeeping on ops this small,
-    where it is a measurable part of each one.
+    sweeps from ``learn`` or the background thread; a sweep releases the GIL while it
+    computes, so the background thread learns beside the control thread.
     """
 
     def __init__(self, settings: SONQLSettings | None = None) -> None:
@@ -288,47 +171,24 @@ class SONQL:
         self.database = SampleDatabase(sd, st.database_size, st.density)
 
         # Weights: initialized like torch.nn.Linear (uniform +-1/sqrt(fan_in)), seeded.
-        self._layout = _Layout([sd + 1, *st.hidden, 1])
+        self._layout = Layout([sd + 1, *st.hidden, 1])
         gen = torch.Generator().manual_seed(st.seed)
-        self._train = torch.empty(self._layout.numel, dtype=_DTYPE)
-        for (start, _w_end, b_end, _fan_out), fan_in in zip(
-            self._layout.slices, self._layout.sizes[:-1], strict=True
-        ):
+        self._train: FloatArray = np.empty(self._layout.numel, dtype=np.float64)
+        for start, _w_end, b_end, fan_in, _fan_out in self._layout.slices:
             bound = 1.0 / math.sqrt(fan_in)
-            chunk = torch.rand(b_end - start, generator=gen, dtype=_DTYPE)
-            self._train[start:b_end] = chunk.mul_(2.0 * bound).sub_(bound)
-        self._published = self._train.clone()
-        self._grad = torch.zeros_like(self._train)
-        self._train_layers = self._layout.views(self._train)
-        self._pub_layers = self._layout.views(self._published)
-        self._grad_layers = self._layout.views(self._grad)
-        self._train_fwd = _transposed(self._train_layers)
-        self._pub_fwd = _transposed(self._pub_layers)
-
-        # numpy views of the weights (same memory) for the exact elementwise steps.
-        self._train_np: FloatArray = self._train.numpy()
-        self._published_np: FloatArray = self._published.numpy()
-        self._train_layers_np = [(w.numpy(), b.numpy()) for w, b in self._train_layers]
-
-        # Preallocated inputs: grid actions are filled in once, states per call; and the
-        # activations of the grid forward of ``act``.
-        self._act_np = np.empty((res, sd + 1), dtype=np.float64)
-        self._act_np[:, sd] = self._actions
-        self._act_t = torch.from_numpy(self._act_np)
-        self._act_hidden = [torch.empty((res, h), dtype=_DTYPE) for h in st.hidden]
-        self._act_q = torch.empty((res, 1), dtype=_DTYPE)
-        self._act_q_np: FloatArray = self._act_q.numpy()
-        # The sweeps' buffers; the action grid's part of the first layer, a w_a (res, h1).
-        self._sweep_buffers = _SweepBuffers(self._layout.sizes, res, st.database_size)
+            chunk = torch.rand(b_end - start, generator=gen, dtype=torch.float64)
+            self._train[start:b_end] = chunk.mul_(2.0 * bound).sub_(bound).numpy()
+        self._published = self._train.copy()
+        self._grad = np.zeros_like(self._train)
+        self._state_grid = np.empty((1, sd), dtype=np.float64)  # act's one state
+        self._q_grid = np.empty((1, res), dtype=np.float64)
+        # The sweeps' copy of the database and the divergence bound it implies.
+        self._sweep_data = np.empty((0, 2 * sd + 2), dtype=np.float64)
         self._sweep_source: tuple[SampleDatabase, int, int] | None = None
         self._q_limit = math.inf
-        self._grid_col: FloatArray = self._actions.reshape(res, 1).copy()
-        self._grid_w1 = torch.empty((res, st.hidden[0]), dtype=_DTYPE)
-        self._grid_w1_np: FloatArray = self._grid_w1.numpy()
-        w1_t = self._train_fwd[0][0]  # (sd + 1, h1): state rows, then the action row
-        self._train_w1_state_t = w1_t[:sd]
-        self._train_w1_action_np: FloatArray = self._train_layers_np[0][0][:, sd]
-        self._train_w_out = self._train_layers[-1][0].view(-1)
+        # The compiled kernels ready before the first act (loaded once per process).
+        network.warm_up()
+        database.warm_up()
 
         self._rng = np.random.default_rng(st.seed)
         self._lock = threading.Lock()  # database, published weights, rng, counters
@@ -401,22 +261,19 @@ class SONQL:
         """Q of every grid action in ``state``, shape ``(action_resolution,)``."""
         s = finite_vector("state", state, self.settings.state_dim)
         with self._lock:
-            self._act_np[:, : self.settings.state_dim] = s
-            return _forward(self._pub_fwd, self._act_t).numpy().copy()
+            return self._grid_q(s).copy()
+
+    def _grid_q(self, s: FloatArray) -> FloatArray:
+        """Q of every grid action in ``s`` with the published weights (caller holds the
+        lock); a view of a buffer the next call overwrites."""
+        self._state_grid[0] = s
+        lay, out = self._layout, self._q_grid
+        grid_q(self._state_grid, self._published, lay.sizes, lay.offsets, self._actions, out)
+        return out.reshape(-1)
 
     def _greedy_index(self, s: FloatArray) -> int:
-        """Argmax over one batched forward of the grid (caller holds the lock).
-
-        :func:`_forward` into preallocated outputs; the argmax (the first maximum, as
-        ``torch.argmax``) in numpy.
-        """
-        self._act_np[:, : self.settings.state_dim] = s
-        a = self._act_t
-        for (w_t, b), h in zip(self._pub_fwd[:-1], self._act_hidden, strict=True):
-            a = torch.tanh_(torch.addmm(b, a, w_t, out=h))
-        w_t, b = self._pub_fwd[-1]
-        torch.addmm(b, a, w_t, out=self._act_q)
-        return int(self._act_q_np.argmax())
+        """The first grid action of highest Q, as ``torch.argmax`` (caller holds the lock)."""
+        return int(self._grid_q(s).argmax())
 
     def q(self, states: ArrayLike, actions: ArrayLike) -> FloatArray:
         """Batched Q: states ``(N, state_dim)`` and actions ``(N,)`` give Q ``(N,)``."""
@@ -429,9 +286,10 @@ class SONQL:
             raise ValueError(f"states must have shape (N, {sd}), got {s.shape}")
         if a.shape[0] != s.shape[0]:
             raise ValueError(f"got {s.shape[0]} states but {a.shape[0]} actions")
-        x = torch.from_numpy(np.concatenate([s, a[:, None]], axis=1))
+        x = np.concatenate([s, a[:, None]], axis=1)
+        lay = self._layout
         with self._lock:
-            return _forward(self._pub_fwd, x).numpy().copy()
+            return forward(x, self._published, lay.sizes, lay.offsets)
 
     # ------------------------------------------------------------------ learning
     def observe(self, s: ArrayLike, a: float, r: float, s_next: ArrayLike) -> int:
@@ -446,7 +304,6 @@ class SONQL:
             self.iterations += 1
         return removed
 
-    @torch.inference_mode()
     def learn(self, updates: int | None = None) -> int:
         """Run ``updates`` sweeps (None: ``sweeps_per_step``); return how many succeeded.
 
@@ -463,58 +320,27 @@ class SONQL:
     def _sweep(self) -> bool:
         """One pass over the database; False if nothing was learned (empty or diverged)."""
         st = self.settings
+        lay = self._layout
         with self._train_lock:
             with self._lock:
                 if self.diverged or len(self.database) == 0:
                     return False
-                v = self._take_samples()
-            n = v.data_np.shape[0]
-
-            q_next = self._max_q_next(v)
-            torch.add(v.reward, q_next, alpha=st.gamma, out=v.target)  # the TD target
-            q_peak = float(_amax(np.abs(v.q_next_np)))
-
-            # Forward keeping activations, then hand-written backprop of 0.5 * mean(e^2).
-            acts = [v.state_action]
-            for (w_t, b), a in zip(self._train_fwd[:-1], v.acts, strict=True):
-                acts.append(torch.tanh_(torch.addmm(b, acts[-1], w_t, out=a)))
-            w_out_t, b_out = self._train_fwd[-1]
-            torch.addmm(b_out, acts[-1], w_out_t, out=v.out)
-            np.subtract(v.err_np, v.target_np, out=v.err_np)  # the error Q(s, a) - target
-            loss = 0.5 * float(torch.dot(v.err, v.err)) / n
-            np.copyto(v.delta_out_np, self._scale_error(v.out_np, n))
-            delta, delta_t, delta_np = v.delta_out, v.delta_out_t, v.delta_out_np
-            layers, grads = self._train_layers, self._grad_layers
-            for i in range(len(layers) - 1, -1, -1):
-                gw, gb = grads[i]
-                torch.mm(delta_t, acts[i], out=gw)
-                torch.sum(delta, dim=0, out=gb)
-                if i:
-                    # delta <- (delta W_i) * (1 - a^2), a the activations feeding layer i.
-                    if i == len(layers) - 1:  # W_out is one row: delta W is an outer product
-                        np.multiply(delta_np, self._train_layers_np[i][0], out=v.deltas_np[i - 1])
-                    else:
-                        torch.mm(delta, layers[i][0], out=v.deltas[i - 1])
-                    a_np, tmp = v.acts_np[i - 1], v.scratch[i - 1]
-                    np.multiply(a_np, a_np, out=tmp)
-                    np.subtract(1.0, tmp, out=tmp)
-                    np.multiply(v.deltas_np[i - 1], tmp, out=v.deltas_np[i - 1])
-                    delta, delta_t = v.deltas[i - 1], v.deltas_t[i - 1]
-                    delta_np = v.deltas_np[i - 1]
-            self._train.add_(self._grad, alpha=-st.alpha)
-
-            biggest = float(_amax(np.abs(self._train_np)))
+                data = self._take_samples()
+            w, grad, actions = self._train, self._grad, self._actions
+            loss, q_peak, biggest = sweep(
+                data, w, grad, lay.sizes, lay.offsets, actions, st.gamma, st.alpha
+            )
             # |Q| can't exceed max|r| / (1 - gamma); far beyond that the net is diverging.
             q_limit = self._q_limit
             # Written so that NaN fails every comparison.
             ok = math.isfinite(loss) and biggest <= st.max_abs_weight and q_peak <= q_limit
             with self._lock:
                 if ok:
-                    np.copyto(self._published_np, self._train_np)
+                    np.copyto(self._published, self._train)
                     self.sweeps += 1
                     self.last_loss = loss
                     return True
-                self._train.copy_(self._published)
+                np.copyto(self._train, self._published)
                 self.diverged = True
                 self.divergence_reason = (
                     f"sweep {self.sweeps + 1}: loss {loss:.6g}, largest |weight| {biggest:.6g}"
@@ -525,52 +351,20 @@ class SONQL:
             log.warning("SONQL diverged: %s", self.divergence_reason)
             return False
 
-    def _take_samples(self) -> _SweepViews:
-        """The database's samples in the sweep buffers (caller holds both locks).
+    def _take_samples(self) -> FloatArray:
+        """The database's samples for the sweeps (caller holds both locks).
 
         Copied (and ``max|r|`` of the divergence bound found) only when the database
         changed since the last sweep: the sweeps of one ``learn()`` share one copy.
         """
         db = self.database
-        n = len(db)
-        if n > self._sweep_buffers.capacity:  # a loaded database with more room
-            res = self.settings.action_resolution
-            self._sweep_buffers = _SweepBuffers(self._layout.sizes, res, n)
-            self._sweep_source = None
-        v = self._sweep_buffers.views(n)
-        source = (db, db.added, n)
+        source = (db, db.added, len(db))
         if source != self._sweep_source:
-            np.copyto(v.data_np, db.matrix)
-            r_peak = float(_amax(np.abs(v.reward_np)))
+            self._sweep_data = db.snapshot()
+            r_peak = float(np.abs(db.rewards).max())
             self._q_limit = _Q_LIMIT_FACTOR * max(1.0, r_peak) / (1.0 - self.settings.gamma)
             self._sweep_source = source
-        return v
-
-    def _max_q_next(self, v: _SweepViews) -> torch.Tensor:
-        """max over the action grid of Q(s', a') with the training weights, shape (n,).
-
-        One batched forward of n * res rows, with the first layer split into its state
-        and action parts: ``W [s; a] + b = (W_s s + b) + a w_a`` is a broadcast sum of an
-        (n, h) and a (res, h) matrix, so the skinny (n * res, sd + 1) input matrix is
-        never built; and the output bias is added after the max (the max commutes with
-        it exactly). Same values as the plain forward to rounding, ~20% cheaper; what is
-        left is mostly the tanh of n * res * h values.
-        """
-        torch.addmm(self._train_fwd[0][1], v.next_state, self._train_w1_state_t, out=v.pre)
-        np.multiply(self._grid_col, self._train_w1_action_np, out=self._grid_w1_np)
-        torch.tanh_(torch.add(v.pre_3d, self._grid_w1, out=v.grid_act1_3d))
-        a = v.grid_acts[0]
-        for (w_t, b), out in zip(self._train_fwd[1:-1], v.grid_acts[1:], strict=True):
-            a = torch.tanh_(torch.addmm(b, a, w_t, out=out))
-        torch.mv(a, self._train_w_out, out=v.q_all)
-        torch.amax(v.q_all_2d, dim=1, out=v.q_next)
-        v.q_next_np += self._train_layers_np[-1][1]
-        return v.q_next
-
-    @staticmethod
-    def _scale_error(err: FloatArray, n: int) -> FloatArray:
-        """dLoss/dQ for 0.5 * mean squared TD error (a seam for tests to inject faults)."""
-        return err / n
+        return self._sweep_data
 
     def raise_if_diverged(self) -> None:
         """Raise :class:`LearnerDiverged` (with the reason) if the guard has tripped."""
@@ -621,7 +415,6 @@ class SONQL:
         finally:
             self.stop_background()
 
-    @torch.inference_mode()
     def _background_loop(self, idle_sleep: float, pause: float) -> None:
         try:
             while not self._stop.is_set():
@@ -646,27 +439,26 @@ class SONQL:
     def _published_state_dict(self) -> dict[str, torch.Tensor]:
         """:meth:`state_dict` for a caller that already holds the lock."""
         out: dict[str, torch.Tensor] = {}
-        for name, (w, b) in zip(self._layout.names, self._pub_layers, strict=True):
-            out[f"{name}.weight"] = w.clone()
-            out[f"{name}.bias"] = b.clone()
+        views = self._layout.views(self._published)
+        for name, (w, b) in zip(self._layout.names, views, strict=True):
+            out[f"{name}.weight"] = torch.from_numpy(w.copy())
+            out[f"{name}.bias"] = torch.from_numpy(b.copy())
         return out
 
     def load_state_dict(self, state: Mapping[str, torch.Tensor]) -> None:
         """Set both weight copies from :meth:`state_dict` output (shapes must match)."""
-        flat = torch.empty_like(self._train)
+        flat = np.empty_like(self._train)
         for name, (w, b) in zip(self._layout.names, self._layout.views(flat), strict=True):
             for key, dst in ((f"{name}.weight", w), (f"{name}.bias", b)):
-                src = torch.as_tensor(state[key], dtype=_DTYPE)
+                src = torch.as_tensor(state[key], dtype=torch.float64).numpy()
                 if src.shape != dst.shape:
-                    raise ValueError(
-                        f"{key}: shape {tuple(src.shape)}, expected {tuple(dst.shape)}"
-                    )
-                dst.copy_(src)
-        if not bool(torch.isfinite(flat).all()):
+                    raise ValueError(f"{key}: shape {src.shape}, expected {dst.shape}")
+                dst[...] = src
+        if not np.isfinite(flat).all():
             raise ValueError("weights must be finite")
         with self._train_lock, self._lock:
-            self._train.copy_(flat)
-            self._published.copy_(flat)
+            np.copyto(self._train, flat)
+            np.copyto(self._published, flat)
 
     def _checkpoint(self) -> dict[str, Any]:
         """A consistent snapshot of everything ``load`` needs (published weights)."""
