@@ -13,7 +13,10 @@ hundreds of times faster than real time), and it is stable and accurate enough h
 fastest damping time constant is ~20 dt for both built-in vehicles (dt * d/m < 0.05), the
 explicit velocity update's O(dt^2) energy error from the skew Coriolis term is far smaller
 than what damping removes, and the thrust is held over each call anyway (the low-level
-controller's zero-order hold), so RK4's higher order would buy little.
+controller's zero-order hold), so RK4's higher order would buy little. The steps of one
+call run in one loop compiled with numba (:func:`_euler_steps`): in plain Python they were
+the largest part of the physics' cost; :meth:`Vehicle.dynamics` is the same model, readable,
+and the tests hold the loop to it.
 """
 
 from __future__ import annotations
@@ -24,6 +27,7 @@ from dataclasses import dataclass
 
 import numpy as np
 import numpy.typing as npt
+from numba import njit
 
 from missionkit.mission.models import VehicleStart
 from missionkit.mission.profile import VehicleProfile
@@ -57,6 +61,78 @@ def wrap_angle(a: float) -> float:
     return (a + math.pi) % (2.0 * math.pi) - math.pi
 
 
+#: What :func:`_euler_steps` gets without a tank: no contact test.
+_NO_TANK = np.zeros(7)
+
+
+@njit(cache=True, nogil=True)
+def _euler_steps(
+    eta: FloatArray,
+    nu: FloatArray,
+    fx: float,
+    fy: float,
+    fz: float,
+    fn: float,
+    cx: float,
+    cy: float,
+    cz: float,
+    p: FloatArray,
+    near: FloatArray,
+    n: int,
+    h: float,
+) -> tuple[int, bool]:
+    """Up to ``n`` semi-implicit Euler steps of the model on ``eta`` and ``nu`` (in place)
+    with the generalized force held (``fz`` net of the restoring term) and the water moving
+    at (cx, cy, cz) in the tank frame; ``p`` holds [m_u, m_v, 1/m_u, 1/m_v, 1/m_w, 1/m_r,
+    m_v - m_u, linear damping (4), quadratic damping (4)].
+
+    Returns (steps taken, stopped): with a tank (``near[0]``) it stops after a step that
+    ends within the contact tolerance of a boundary, for :meth:`Vehicle.step` to keep the
+    hull in the tank (rare: a call mostly takes all ``n`` steps in one go).
+    """
+    x, y, z, psi = eta[0], eta[1], eta[2], eta[3]
+    u, v, w, r = nu[0], nu[1], nu[2], nu[3]
+    mu, mv, imu, imv, imw, imr, dmuv = p[0], p[1], p[2], p[3], p[4], p[5], p[6]
+    dlu, dlv, dlw, dlr = p[7], p[8], p[9], p[10]
+    dqu, dqv, dqw, dqr = p[11], p[12], p[13], p[14]
+    has_current = cx != 0.0 or cy != 0.0 or cz != 0.0
+    check = near[0] != 0.0
+    cylinder = near[1] != 0.0
+    near_a, near_b, near_r2, z_lo, z_hi = near[2], near[3], near[4], near[5], near[6]
+    k = 0
+    stopped = False
+    while k < n:
+        c = math.cos(psi)
+        s = math.sin(psi)
+        if has_current:
+            ur = u - (cx * c + cy * s)
+            vr = v - (cy * c - cx * s)
+            wr = w - cz
+        else:
+            ur, vr, wr = u, v, w
+        du = (fx + mv * v * r - (dlu + dqu * abs(ur)) * ur) * imu
+        dv = (fy - mu * u * r - (dlv + dqv * abs(vr)) * vr) * imv
+        dw = (fz - (dlw + dqw * abs(wr)) * wr) * imw
+        dr = (fn - dmuv * u * v - (dlr + dqr * abs(r)) * r) * imr
+        u += h * du
+        v += h * dv
+        w += h * dw
+        r += h * dr
+        x += h * (u * c - v * s)
+        y += h * (u * s + v * c)
+        z += h * w
+        psi += h * r
+        k += 1
+        if check:
+            inside = x * x + y * y <= near_r2 if cylinder else abs(x) <= near_a and abs(y) <= near_b
+            if not inside or z < z_lo or z > z_hi:
+                stopped = True
+                break
+    eta[0], eta[1], eta[2], eta[3] = x, y, z, psi
+    nu[0], nu[1], nu[2], nu[3] = u, v, w, r
+    return k, stopped
+
+
 class Vehicle:
     """The simulated vehicle: its state, its equations of motion and their integration."""
 
@@ -84,11 +160,19 @@ class Vehicle:
         limits = set(self.max_thrust.tolist())
         self._uniform_max_thrust = limits.pop() if len(limits) == 1 else None
         self._near_for: TankGeometry | None = None
-        self._near = (False, 0.0, 0.0, 0.0, 0.0, 0.0)
+        self._near: FloatArray = _NO_TANK
+        mu, mv, mw, mr = self.mass_diag
+        #: the model's constants as :func:`_euler_steps` reads them
+        inverse = [1.0 / mu, 1.0 / mv, 1.0 / mw, 1.0 / mr]
+        self._params: FloatArray = np.array(
+            [mu, mv, *inverse, mv - mu, *self.linear_damping, *self.quadratic_damping]
+        )
         self.eta: FloatArray = np.array(
             [*map(float, start.position), math.radians(float(start.yaw_deg))]
         )
         self.nu: FloatArray = np.zeros(4)
+        # Compiled (or loaded from numba's disk cache) here, before any run's clock starts.
+        _euler_steps(np.zeros(4), np.zeros(4), *(0.0,) * 7, self._params, _NO_TANK, 0, 0.1)
         self.time: float = 0.0
         self.collisions: int = 0
         self.in_contact: bool = False
@@ -141,19 +225,15 @@ class Vehicle:
             t = np.clip(t, -self.max_thrust, self.max_thrust)
         return np.asarray(self.allocation @ t, dtype=np.float64)
 
-    def _near_limits(self, tank: TankGeometry) -> tuple[bool, float, float, float, float, float]:
-        """(cylinder, near_a, near_b, near_r2, z_lo, z_hi) of :meth:`step`'s contact test,
-        worked out once per tank."""
+    def _near_limits(self, tank: TankGeometry) -> FloatArray:
+        """[1 (a tank), cylinder, near_a, near_b, near_r2, z_lo, z_hi]: :func:`_euler_steps`'s
+        contact test, worked out once per tank."""
         if self._near_for is not tank:
             a, b, zmin, zmax = tank.limits(self.hull_radius)
             tol = CONTACT_TOLERANCE
-            self._near = (
-                tank.shape == "cylinder",
-                a - tol,
-                b - tol,
-                (a - tol) ** 2,
-                zmin + tol,
-                zmax - tol,
+            cylinder = 1.0 if tank.shape == "cylinder" else 0.0
+            self._near = np.array(
+                [1.0, cylinder, a - tol, b - tol, (a - tol) ** 2, zmin + tol, zmax - tol]
             )
             self._near_for = tank
         return self._near
@@ -177,77 +257,48 @@ class Vehicle:
         if len(thrusts) != self.max_thrust.shape[0]:
             raise ValueError(f"expected {self.max_thrust.shape[0]} thrusts, got {len(thrusts)}")
         fx, fy, fz, fn = self.generalized_force(thrusts).tolist()
+        force = (fx, fy, fz - self.restoring_z, fn)
+        cx, cy, cz = map(float, current)
+        flow = (cx, cy, cz)
         n = max(1, round(duration / self.dt))
         h = duration / n
-
-        x, y, z, psi = self.eta.tolist()
-        u, v, w, r = self.nu.tolist()
-        cx, cy, cz = map(float, current)
-        has_current = cx != 0.0 or cy != 0.0 or cz != 0.0
-        mu, mv, mw, mr = self.mass_diag
-        imu, imv, imw, imr = 1.0 / mu, 1.0 / mv, 1.0 / mw, 1.0 / mr
-        dmuv = mv - mu
-        dlu, dlv, dlw, dlr = self.linear_damping
-        dqu, dqv, dqw, dqr = self.quadratic_damping
-        fz -= self.restoring_z
-        hull = self.hull_radius
-
-        check = tank is not None
-        cylinder = False
-        near_a = near_b = near_r2 = z_lo = z_hi = 0.0
-        if tank is not None:
-            cylinder, near_a, near_b, near_r2, z_lo, z_hi = self._near_limits(tank)
-
+        near = _NO_TANK if tank is None else self._near_limits(tank)
+        eta, nu = self.eta, self.nu
         in_contact = self.in_contact
         new_collisions = 0
         boundary: str | None = None
-        cos, sin = math.cos, math.sin
-        for _ in range(n):
-            c = cos(psi)
-            s = sin(psi)
-            if has_current:
-                ur = u - (cx * c + cy * s)
-                vr = v - (cy * c - cx * s)
-                wr = w - cz
-            else:
-                ur, vr, wr = u, v, w
-            du = (fx + mv * v * r - (dlu + dqu * abs(ur)) * ur) * imu
-            dv = (fy - mu * u * r - (dlv + dqv * abs(vr)) * vr) * imv
-            dw = (fz - (dlw + dqw * abs(wr)) * wr) * imw
-            dr = (fn - dmuv * u * v - (dlr + dqr * abs(r)) * r) * imr
-            u += h * du
-            v += h * dv
-            w += h * dw
-            r += h * dr
-            x += h * (u * c - v * s)
-            y += h * (u * s + v * c)
-            z += h * w
-            psi += h * r
-            if not check:
+        done = 0
+        while done < n:
+            k, stopped = _euler_steps(eta, nu, *force, *flow, self._params, near, n - done, h)
+            done += k
+            if tank is None:
                 continue
-            near = (x * x + y * y > near_r2) if cylinder else (abs(x) > near_a or abs(y) > near_b)
-            if near or z < z_lo or z > z_hi:
-                assert tank is not None
-                c = cos(psi)
-                s = sin(psi)
-                x, y, z, vx, vy, w, touched = tank.contain_xyz(
-                    x, y, z, u * c - v * s, u * s + v * c, w, hull
-                )
-                u = vx * c + vy * s
-                v = vy * c - vx * s
-                if touched is not None:
-                    boundary = touched
-                    if not in_contact:
-                        new_collisions += 1
-                    in_contact = True
-                    continue
-            in_contact = False
+            if k > 1 or not stopped:
+                in_contact = False  # the steps before the last ended away from every boundary
+            if not stopped:
+                continue
+            # The last step ended within the contact tolerance of a boundary: keep the hull
+            # in the tank, its velocity into the boundary zeroed.
+            x, y, z, psi = eta.tolist()
+            u, v, w, _ = nu.tolist()
+            c, s = math.cos(psi), math.sin(psi)
+            x, y, z, vx, vy, w, touched = tank.contain_xyz(
+                x, y, z, u * c - v * s, u * s + v * c, w, self.hull_radius
+            )
+            eta[0], eta[1], eta[2] = x, y, z
+            nu[0], nu[1], nu[2] = vx * c + vy * s, vy * c - vx * s, w
+            if touched is None:
+                in_contact = False
+            else:
+                boundary = touched
+                if not in_contact:
+                    new_collisions += 1
+                in_contact = True
 
-        self.eta[0], self.eta[1], self.eta[2], self.eta[3] = x, y, z, wrap_angle(psi)
-        self.nu[0], self.nu[1], self.nu[2], self.nu[3] = u, v, w, r
+        eta[3] = wrap_angle(float(eta[3]))
         self.time += n * h
         self.collisions += new_collisions
-        self.in_contact = in_contact if check else False
+        self.in_contact = in_contact if tank is not None else False
         if not (new_collisions or self.in_contact or boundary):
             return _NO_CONTACT
         return StepInfo(new_collisions, self.in_contact, boundary)
