@@ -71,7 +71,9 @@ class LiveView:
         self.run = run
         self.interval = interval
         self._next = 0.0
-        self._live = Live(console=console, refresh_per_second=8, transient=True)
+        # Rendered here, in the loop's thread, at each update: an auto-refresh thread would
+        # take the GIL from the loop 8 times a second (measured: up to a third of a run).
+        self._live = Live(console=console, auto_refresh=False, transient=True)
 
     def __enter__(self) -> LiveView:
         self._live.__enter__()
@@ -89,7 +91,7 @@ class LiveView:
         now = time.perf_counter()
         if now >= self._next:
             self._next = now + self.interval
-            self._live.update(status_panel(run.status(), run.mission.name))
+            self._live.update(status_panel(run.status(), run.mission.name), refresh=True)
 
 
 class TaskLog:

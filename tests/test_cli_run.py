@@ -513,3 +513,25 @@ def test_same_seed_twice_gives_the_same_run_directory(write_mission: Any, tmp_pa
         k: v for k, v in sb.items() if k not in wall
     }
     assert summary(c)["seed"] == 5
+
+
+def test_the_live_view_renders_in_the_loop_thread_while_the_run_goes(write_mission: Any) -> None:
+    """On a terminal the status panel is drawn as the run goes (no refresh thread)."""
+    import io
+    import threading
+
+    from rich.console import Console
+
+    from missionkit.display import LiveView
+    from missionkit.runner import MissionRun, RunOptions
+
+    console = Console(file=io.StringIO(), force_terminal=True, width=100)
+    run = MissionRun(load_mission(write_mission()), RunOptions(seed=0, max_sim_time=6.0))
+    threads = threading.active_count()
+    with LiveView(console, run, interval=0.0) as view:
+        assert threading.active_count() == threads
+        result = run.run(on_step=view)
+    assert result.summary["steps"] > 0
+    drawn = console.file.getvalue()  # type: ignore[attr-defined]
+    assert drawn.count("missionkit run") >= 2  # redrawn, not drawn once
+    assert "learned DOF" in drawn and "sim " in drawn
