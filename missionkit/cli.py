@@ -263,7 +263,7 @@ def run(
         print_plain(f"--weights: {weights} is not a run directory", err)
         raise typer.Exit(EXIT_INVALID)
     # Building the learners loads their compiled kernels; the first time on a machine
-    # numba compiles them (~10 s), and a person should see why nothing moves yet.
+    # numba compiles them (~15 s), and a person should see why nothing moves yet.
     preparing = "preparing the run (the first run on a machine compiles the learner)"
     try:
         with contextlib.nullcontext() if quiet else out.status(preparing):

@@ -45,6 +45,8 @@ def _insert(
     """Drop the rows within ``sqrt(density2)`` of ``row`` in its first ``key`` columns
     (keeping the order of the rest), drop the oldest if still full, append ``row``.
     Returns (new length, rows dropped by density, rows dropped because full)."""
+    # Element by element: row assignments would compile numba's broadcasting (seconds).
+    width = data.shape[1]
     removed = 0
     if density2 > 0.0:
         kept = 0
@@ -55,7 +57,8 @@ def _insert(
                 d2 += diff * diff
             if d2 >= density2:
                 if kept != i:
-                    data[kept] = data[i]
+                    for c in range(width):
+                        data[kept, c] = data[i, c]
                     seq[kept] = seq[i]
                 kept += 1
         removed = n - kept
@@ -63,11 +66,13 @@ def _insert(
     evicted = 0
     if n == data.shape[0]:
         for i in range(n - 1):
-            data[i] = data[i + 1]
+            for c in range(width):
+                data[i, c] = data[i + 1, c]
             seq[i] = seq[i + 1]
         n -= 1
         evicted = 1
-    data[n] = row
+    for c in range(width):
+        data[n, c] = row[c]
     seq[n] = number
     return n + 1, removed, evicted
 

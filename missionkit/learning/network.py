@@ -25,7 +25,7 @@ Two details make it fast:
 ``error_model="numpy"``: a division by zero gives inf/NaN as in numpy (the divergence
 guard catches those) instead of raising, which would also stop the loops vectorizing.
 Compiled on first use and cached on disk (``cache=True``), so only the first run on a
-machine pays the compilation (~10 s here); :func:`warm_up` does it up front.
+machine pays the compilation (~11 s here); :func:`warm_up` does it up front.
 """
 
 from __future__ import annotations
