@@ -5,6 +5,7 @@ from __future__ import annotations
 import importlib.metadata
 import math
 import sys
+import time
 import types
 from collections.abc import Mapping
 from pathlib import Path
@@ -654,3 +655,36 @@ def test_register(fake_plugins: list[importlib.metadata.EntryPoint]) -> None:
         assert registry.plugin_specs(refresh=True) == {"other": OtherSpec}
     finally:
         registry.unregister("other")
+
+
+@pytest.mark.parametrize(
+    ("mode", "adapt_below", "threaded"),
+    [
+        ("learning", 0.95, True),
+        ("adapting", None, True),
+        ("adapting", 0.95, False),  # every reward 1: the bar is met, no sweeps
+        ("greedy", 0.95, False),
+        ("idle", 0.95, False),
+    ],
+)
+def test_background_learning_sweeps_as_the_mode_does(
+    mode: str, adapt_below: float | None, threaded: bool
+) -> None:
+    """The realtime mode's learning thread learns only where the fast mode would."""
+    b = follower(adapt_below=adapt_below)
+    u = b.unit("x")
+    b.set_mode("x", "adapting")
+    for _ in range(10):  # samples in the database, every reward 1
+        b.feedback(b.step(obs(target_seen=1.0, f_x=0.3)).action)
+    b.set_mode("x", mode)  # type: ignore[arg-type]
+    before = u.learner.sweeps
+    u.start_background()
+    try:
+        assert u.learner.background_running is (mode in ("learning", "adapting"))
+        deadline = time.perf_counter() + 0.3
+        while time.perf_counter() < deadline and u.learner.sweeps == before:
+            time.sleep(0.01)
+    finally:
+        u.stop_background()
+    assert not u.learner.background_running
+    assert (u.learner.sweeps > before) is threaded

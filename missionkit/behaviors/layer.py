@@ -193,14 +193,15 @@ class BehaviorLayer:
             self.set_mode(ref, mode)
 
     def set_background(self, on: bool, refs: Iterable[str] | None = None) -> None:
-        """Start (or stop) each learned DOF's learning thread, for the realtime mode;
-        ``step`` then leaves the sweeps to the threads. Idempotent."""
+        """Start (or stop) the learning thread of each learned DOF that learns in its
+        mode, for the realtime mode; ``step`` then leaves the sweeps to the threads.
+        Idempotent."""
         for ref in self.units if refs is None else refs:
-            learner = self.unit(ref).learner
+            unit = self.unit(ref)
             if on:
-                learner.start_background()
+                unit.start_background()
             else:
-                learner.stop_background()
+                unit.stop_background()
 
     # ------------------------------------------------------------------ checkpoints
     @staticmethod

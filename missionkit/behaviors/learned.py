@@ -233,6 +233,15 @@ class LearnedDof:
             if not self._learner.background_running and self._sweeps_now():
                 self._learner.learn()
 
+    def start_background(self) -> None:
+        """Learn in the learner's thread (realtime mode) as :meth:`step` would: only in
+        the modes that learn, and adapting only while the rewards are below the bar."""
+        if self._mode in LEARNING_MODES:
+            self._learner.start_background(gate=self._sweeps_now)
+
+    def stop_background(self) -> None:
+        self._learner.stop_background()
+
     def _sweeps_now(self) -> bool:
         """Learning sweeps at every step; adapting while the rewards are below the bar."""
         below = self._adapt_below

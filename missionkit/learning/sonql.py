@@ -41,7 +41,7 @@ import os
 import tempfile
 import threading
 import time
-from collections.abc import Iterator, Mapping
+from collections.abc import Callable, Iterator, Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -376,12 +376,19 @@ class SONQL:
     def background_running(self) -> bool:
         return self._thread is not None and self._thread.is_alive()
 
-    def start_background(self, idle_sleep: float = 0.002, pause: float = 0.0) -> None:
+    def start_background(
+        self,
+        idle_sleep: float = 0.002,
+        pause: float = 0.0,
+        gate: Callable[[], bool] | None = None,
+    ) -> None:
         """Sweep continuously in a daemon thread until :meth:`stop_background`.
 
-        ``idle_sleep``: wait while the database is empty; ``pause``: rest between sweeps
-        (0 only yields the GIL, so learning takes whatever CPU is left, as in the papers).
-        Calling it while running does nothing.
+        ``idle_sleep``: wait while the database is empty or ``gate()`` says no; ``pause``:
+        rest between sweeps (0 only yields the GIL, so learning takes whatever CPU is left,
+        as in the papers). ``gate``: asked before each sweep (None: always sweep), e.g. an
+        adapting behavior's "are the rewards below the bar?". Calling it while running
+        does nothing.
         """
         if self.background_running:
             return
@@ -389,7 +396,7 @@ class SONQL:
         self.background_error = None
         self._thread = threading.Thread(
             target=self._background_loop,
-            args=(idle_sleep, pause),
+            args=(idle_sleep, pause, gate),
             name="sonql-learner",
             daemon=True,
         )
@@ -415,12 +422,14 @@ class SONQL:
         finally:
             self.stop_background()
 
-    def _background_loop(self, idle_sleep: float, pause: float) -> None:
+    def _background_loop(
+        self, idle_sleep: float, pause: float, gate: Callable[[], bool] | None
+    ) -> None:
         try:
             while not self._stop.is_set():
                 if self.diverged:
                     return
-                if not self._sweep():
+                if (gate is not None and not gate()) or not self._sweep():
                     self._stop.wait(idle_sleep)
                 elif pause > 0:
                     self._stop.wait(pause)
