@@ -127,6 +127,41 @@ def test_database_invariants(rows: list[list[float]], capacity: int, density: fl
         assert (d[~np.eye(len(db), dtype=bool)] >= density).all()
 
 
+def squared_distance(p: list[float], q: list[float]) -> float:
+    total = 0.0
+    for x, y in zip(p, q, strict=True):
+        total += (x - y) * (x - y)
+    return total
+
+
+@settings(max_examples=40, deadline=None)
+@given(
+    st.lists(
+        st.tuples(*[st.floats(-1, 1, allow_nan=False)] * 6).map(list), min_size=1, max_size=80
+    ),
+    st.integers(1, 12),
+    st.sampled_from([0.0, 0.1, 0.4]),
+)
+def test_database_is_the_plain_replacement_rule(
+    rows: list[list[float]], capacity: int, density: float
+) -> None:
+    """The compiled insert against the rule written plainly, sample by sample."""
+    db = SampleDatabase(state_dim=2, capacity=capacity, density=density)
+    kept: list[tuple[int, list[float]]] = []  # (sequence number, row), oldest first
+    replaced = evicted = 0
+    for i, row in enumerate(rows):
+        near = [k for k in kept if squared_distance(k[1][:4], row[:4]) < density * density]
+        kept = [k for k in kept if k not in near]
+        replaced += len(near)
+        if len(kept) == capacity:
+            kept, evicted = kept[1:], evicted + 1
+        kept.append((i, row))
+        assert db.add(row[:2], row[2], row[3], row[4:]) == len(near)
+        assert db.sequence.tolist() == [k[0] for k in kept]
+        assert db.matrix.tolist() == [k[1] for k in kept]
+    assert (db.replaced, db.evicted, db.added) == (replaced, evicted, len(rows))
+
+
 def test_database_state_dict_round_trip() -> None:
     db = SampleDatabase(2, 5, 0.1)
     for s, a, r, s2 in far_apart_samples(8):
