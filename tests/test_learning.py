@@ -106,14 +106,18 @@ def test_bad_samples_raise_and_change_nothing(
     assert len(agent.database) == 1 and agent.iterations == 1
 
 
+def sample_rows(width: int, most: int) -> st.SearchStrategy[list[list[float]]]:
+    """Lists of database rows of ``width`` values in [-1, 1]."""
+    row = st.tuples(*[st.floats(-1, 1, allow_nan=False)] * width).map(list)
+    return st.lists(row, min_size=1, max_size=most)
+
+
+CAPACITIES = st.integers(1, 12)
+DENSITIES = st.sampled_from([0.0, 0.1, 0.4])
+
+
 @settings(max_examples=40, deadline=None)
-@given(
-    st.lists(
-        st.tuples(*[st.floats(-1, 1, allow_nan=False)] * 4).map(list), min_size=1, max_size=60
-    ),
-    st.integers(1, 12),
-    st.sampled_from([0.0, 0.1, 0.4]),
-)
+@given(sample_rows(4, 60), CAPACITIES, DENSITIES)
 def test_database_invariants(rows: list[list[float]], capacity: int, density: float) -> None:
     """Stored samples stay pairwise >= density apart, capped, newest last, oldest first."""
     db = SampleDatabase(state_dim=1, capacity=capacity, density=density)
@@ -135,13 +139,7 @@ def squared_distance(p: list[float], q: list[float]) -> float:
 
 
 @settings(max_examples=40, deadline=None)
-@given(
-    st.lists(
-        st.tuples(*[st.floats(-1, 1, allow_nan=False)] * 6).map(list), min_size=1, max_size=80
-    ),
-    st.integers(1, 12),
-    st.sampled_from([0.0, 0.1, 0.4]),
-)
+@given(sample_rows(6, 80), CAPACITIES, DENSITIES)
 def test_database_is_the_plain_replacement_rule(
     rows: list[list[float]], capacity: int, density: float
 ) -> None:
