@@ -30,6 +30,7 @@ machine pays the compilation (~11 s here); :func:`warm_up` does it up front.
 
 from __future__ import annotations
 
+import itertools
 import math
 from collections.abc import Sequence
 
@@ -49,20 +50,18 @@ class Layout:
     """Where each layer's weights and bias live in the flat vector, as the kernels read it."""
 
     def __init__(self, sizes: Sequence[int]) -> None:
-        self.sizes_list = [int(s) for s in sizes]  # [inputs, hidden..., 1]
+        widths = [int(s) for s in sizes]  # [inputs, hidden..., 1]
         #: (w_start, w_end, b_end, fan_in, fan_out) per layer
         self.slices: list[tuple[int, int, int, int, int]] = []
         offset = 0
-        for fan_in, fan_out in zip(self.sizes_list[:-1], self.sizes_list[1:], strict=True):
+        for fan_in, fan_out in itertools.pairwise(widths):
             w_end = offset + fan_in * fan_out
             self.slices.append((offset, w_end, w_end + fan_out, fan_in, fan_out))
             offset = w_end + fan_out
         self.numel = offset
-        self.sizes: IntArray = np.array(self.sizes_list, dtype=np.int64)
+        self.sizes: IntArray = np.array(widths, dtype=np.int64)
         self.offsets: IntArray = np.array([s[0] for s in self.slices], dtype=np.int64)
-        self.hidden_total = sum(self.sizes_list[1:-1])
-        self.widest = max(self.sizes_list[1:])
-        n_hidden = len(self.sizes_list) - 2
+        n_hidden = len(widths) - 2
         #: names like ``torch.nn.Linear`` layers in a ``Sequential``, for checkpoints
         self.names = [f"hidden.{i}" for i in range(n_hidden)] + ["output"]
 
