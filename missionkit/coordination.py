@@ -289,6 +289,11 @@ class Coordinator(ABC):
     def trace(self) -> tuple[NodeTrace, ...]:
         """Every node's inputs and output in the last :meth:`coordinate` (root first)."""
 
+    def node_outputs(self) -> tuple[tuple[str, Response], ...]:
+        """(node id, output) of every node in the last :meth:`coordinate`, root first: the
+        trace without its inputs, which the telemetry writes at every step."""
+        return tuple((t.node, t.output) for t in self.trace)
+
 
 class TreeCoordinator(Coordinator):
     """Evaluates a :class:`CoordinationTree` bottom-up; serves all three coordinator types."""
@@ -316,6 +321,11 @@ class TreeCoordinator(Coordinator):
                 for node in self.tree.nodes
             )
         return self._trace
+
+    def node_outputs(self) -> tuple[tuple[str, Response], ...]:
+        # Straight from the last step's values: building the trace costs ~10x more.
+        values = self._values
+        return tuple((node.id, values[node.id]) for node in self.tree.nodes) if values else ()
 
     def coordinate(self, responses: Mapping[str, Response]) -> Response:
         shape = (self.n_dofs,)

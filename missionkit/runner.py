@@ -313,8 +313,8 @@ class MissionRun:
         i = self._wall_at
         row[i], row[i + 1] = facts.wall_distance, self.collisions
         n = len(self.dofs)
-        traced = ((node.node, node.output) for node in self.coordinator.trace)
-        for name, resp in [*responses.items(), *traced, ("coordinated", final)]:
+        nodes = self.coordinator.node_outputs()
+        for name, resp in [*responses.items(), *nodes, ("coordinated", final)]:
             i = self._resp_at[name]
             row[i] = resp.activation
             row[i + 1 : i + 1 + n] = resp.action.tolist()

@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from missionkit.coordination import (
+    Coordinator,
     Response,
     build_coordinator,
     competitive,
@@ -165,6 +166,15 @@ def test_trace_holds_every_node() -> None:
     assert trace[2].inputs == (("c", FOUR["c"]), ("d", FOUR["d"]))
     assert trace[0].output == out
     approx(trace[1].output, 0.75, [-1 / 3, 2 / 3])
+    assert coord.node_outputs() == tuple((t.node, t.output) for t in trace)
+    assert Coordinator.node_outputs(coord) == coord.node_outputs()  # the base class's way
+
+
+def test_node_outputs_before_the_first_step_and_without_nodes() -> None:
+    assert build_coordinator(models.Coordinator(), list(FOUR), 2).node_outputs() == ()
+    single = build_coordinator(models.Coordinator(), ["b"], 2)
+    single.coordinate(FOUR)
+    assert single.node_outputs() == single.trace == ()
 
 
 def test_single_and_no_behavior() -> None:

@@ -198,7 +198,8 @@ class LearnedDof:
         """Mean of the last :data:`REWARD_WINDOW` rewards (of fewer early on; NaN if none)."""
         if self._mean is None:
             n = min(self.rewards_seen, REWARD_WINDOW)
-            self._mean = float(self._ring[:n].mean()) if n else math.nan
+            # fsum: the sum exactly rounded, a fraction of ndarray.mean's cost at 20 values
+            self._mean = math.fsum(self._ring[:n].tolist()) / n if n else math.nan
         return self._mean
 
     # ------------------------------------------------------------------ protocol
