@@ -45,13 +45,15 @@ def _cell(v: object) -> str:
     correctly to 6 decimals, so that is the decimal ``round(v, 6)`` holds, and where
     doubles are closer than 1e-6 (``|v| < 2**33``) no shorter decimal rounds to the same
     double, so its shortest repr is that decimal without trailing zeros; repr writes it
-    positionally from 1e-4 up (``0.0001`` but ``1e-05``). Other floats (zero, tiny, huge,
-    inf, NaN) and float subclasses take the plain expression.
+    positionally from 1e-4 up (``0.0001`` but ``1e-05``). Zeros are written directly; other
+    floats (tiny, huge, inf, NaN) and float subclasses take the plain expression.
     """
     if type(v) is float:
         if 0.0001 <= v < 8e9 or -8e9 < v <= -0.0001:
             s = f"{v:.6f}".rstrip("0")
             return s + "0" if s[-1] == "." else s
+        if v == 0.0:  # over a quarter of the cells (inactive behaviors); round() is slow
+            return "-0.0" if math.copysign(1.0, v) < 0.0 else "0.0"
         return "" if math.isnan(v) else repr(round(v, 6))
     if v is None:
         return ""
