@@ -6,6 +6,7 @@ learn a 1-D regulation task through a lagged velocity command within 300 iterati
 
 from __future__ import annotations
 
+import json
 import math
 import os
 import subprocess
@@ -661,3 +662,35 @@ def test_evaluator_starts_everywhere() -> None:
     assert regulates(policy)
     assert len(seen) == len(STARTS) * 100
     np.testing.assert_allclose(seen[::100], STARTS)
+
+
+# A learner in the state fill() and five sweeps leave it in, its weights printed as JSON.
+_LEARNED_WEIGHTS = """
+import json, sys
+sys.path.insert(0, {tests!r})
+from test_learning import fill
+from missionkit.learning import SONQL
+for hidden in ([6], [4, 3]):
+    agent = SONQL.from_settings(hidden=hidden, seed=7)
+    fill(agent, 40)
+    agent.learn(5)
+    q = agent.q_values([0.2, -0.3]).tolist()
+    print(json.dumps([q, {{k: v.tolist() for k, v in agent.state_dict().items()}}]))
+"""
+
+
+def test_the_kernels_run_as_plain_python_too() -> None:
+    """NUMBA_DISABLE_JIT=1 (numba's debugging switch) runs the same learning, uncompiled."""
+    code = _LEARNED_WEIGHTS.format(tests=str(Path(__file__).parent))
+    outputs = []
+    for disable in ("0", "1"):
+        env = {**os.environ, "NUMBA_DISABLE_JIT": disable}
+        done = subprocess.run(
+            [sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=300
+        )
+        assert done.returncode == 0, done.stderr
+        outputs.append([json.loads(line) for line in done.stdout.splitlines()])
+    for (q_jit, w_jit), (q_py, w_py) in zip(*outputs, strict=True):
+        np.testing.assert_allclose(q_py, q_jit, rtol=1e-12, atol=1e-12)
+        for k in w_jit:
+            np.testing.assert_allclose(w_py[k], w_jit[k], rtol=1e-12, atol=1e-12)

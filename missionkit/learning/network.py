@@ -76,8 +76,9 @@ class Layout:
 @_jit
 def _tanh(x: float) -> float:
     # exp-based: the same function as the grid's factored form (below), and cheaper than
-    # libm's tanh; exp overflowing to inf still gives exactly 1.
-    return 1.0 - 2.0 / (math.exp(2.0 * x) + 1.0)
+    # libm's tanh. Beyond 2x = 700 it is exactly 1 anyway; the bound keeps plain Python
+    # (NUMBA_DISABLE_JIT=1) from an OverflowError where compiled code gives inf.
+    return 1.0 - 2.0 / (math.exp(min(2.0 * x, 700.0)) + 1.0)
 
 
 @_jit
@@ -128,7 +129,7 @@ def grid_q(
         for j in range(res):
             x = 2.0 * actions[j] * w_a
             g_peak = max(g_peak, abs(x))
-            g[k, j] = math.exp(x)
+            g[k, j] = math.exp(min(x, 700.0))  # beyond, the states take the tanh path
     t = np.empty(res)  # one first-layer neuron's activations over the grid
     cur = np.empty((widest, res))
     nxt = np.empty((widest, res))
