@@ -11,6 +11,7 @@ took ~10 array calls per sample, a tenth of a URIS behavior step.
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Mapping
 from typing import Any
@@ -227,6 +228,8 @@ class SampleDatabase:
         return db
 
 
+@functools.cache
 def warm_up() -> None:
-    """Compile (or load from the disk cache) the replacement rule, so no run pays it."""
+    """Compile (or load from the disk cache) the replacement rule, so no run pays it;
+    once per process."""
     SampleDatabase(1, 1, 0.1).add([0.0], 0.0, 0.0, [0.0])

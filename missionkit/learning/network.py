@@ -30,6 +30,7 @@ machine pays the compilation (~11 s here); :func:`warm_up` does it up front.
 
 from __future__ import annotations
 
+import functools
 import itertools
 import math
 from collections.abc import Sequence
@@ -166,12 +167,19 @@ def grid_q(
                     rows[r, j] = _tanh(rows[r, j])
             fo = sizes[layer + 1]
             _dense(w, offsets[layer], sizes[layer], fo, rows, nxt[:fo], False)
-            for r in range(fo):
-                for j in range(res):
-                    cur[r, j] = nxt[r, j]
+            cur, nxt = nxt, cur
         for j in range(res):
             out[i, j] = cur[0, j]
     return out
+
+
+@_jit
+def _hidden_rows(sizes: IntArray) -> int:
+    """How many activation rows the hidden layers take (the sum of their sizes)."""
+    total = 0
+    for layer in range(1, sizes.shape[0] - 1):
+        total += sizes[layer]
+    return total
 
 
 @_jit
@@ -204,11 +212,9 @@ def _forward_into(
 def forward(x: FloatArray, w: FloatArray, sizes: IntArray, offsets: IntArray) -> FloatArray:
     """Q of each row ``[s..., a]`` of ``x`` (n, sd + 1), shape (n,)."""
     n = x.shape[0]
-    hidden_total = 0
-    for layer in range(1, sizes.shape[0] - 1):
-        hidden_total += sizes[layer]
     q = np.empty((1, n))
-    _forward_into(np.ascontiguousarray(x.T), w, sizes, offsets, np.empty((hidden_total, n)), q)
+    hidden = np.empty((_hidden_rows(sizes), n))
+    _forward_into(np.ascontiguousarray(x.T), w, sizes, offsets, hidden, q)
     return q.reshape(n)
 
 
@@ -246,12 +252,7 @@ def sweep(
             q_peak = abs(best)  # NaN stays NaN and fails the guard
         target[i] = data[i, sd + 1] + gamma * best
 
-    hidden_total = 0
-    widest = 1
-    for layer in range(1, n_layers + 1):
-        widest = max(widest, sizes[layer])
-        if layer < n_layers:
-            hidden_total += sizes[layer]
+    hidden_total = _hidden_rows(sizes)
     x_t = np.ascontiguousarray(data[:, : sd + 1].T)
     hidden = np.empty((hidden_total, n))
     delta = np.empty((1, n))
@@ -309,9 +310,10 @@ def sweep(
     return loss, q_peak, biggest
 
 
+@functools.cache
 def warm_up() -> None:
     """Compile (or load from the disk cache) every kernel for the array layouts the
-    learner passes, so no run pays it in its first steps."""
+    learner passes, so no run pays it in its first steps; once per process."""
     layout = Layout([3, 2, 1])
     w = np.full(layout.numel, 0.1)
     actions = np.linspace(-1.0, 1.0, 3)
