@@ -71,7 +71,10 @@ SetOption = Annotated[
     typer.Option(
         "--set",
         metavar="PATH=VALUE",
-        help="Override a value before validation, e.g. tasks.0.timeout=30 (repeatable).",
+        help=(
+            "Override a value before validation, e.g. tasks.0.timeout=30 or "
+            "tasks[0].timeout=30 (repeatable)."
+        ),
     ),
 ]
 

@@ -24,8 +24,15 @@ def run_seed(path: str, seed: int, overrides: Sequence[str] = ()) -> dict[str, A
 def sweep(
     path: str, seeds: Iterable[int], overrides: Sequence[str] = (), workers: int = 1
 ) -> list[dict[str, Any]]:
-    """Summaries of one run per seed, in seed order; ``workers > 1`` uses processes."""
+    """Summaries of one run per seed, in seed order; ``workers > 1`` uses processes.
+
+    The mission is loaded here first, so that an invalid one (or override) raises
+    :class:`~missionkit.mission.errors.MissionInvalid` before any run starts.
+    """
+    from missionkit.mission.loader import load_mission
+
     seeds = list(seeds)
+    load_mission(path, overrides)
     if workers <= 1:
         return [run_seed(path, s, overrides) for s in seeds]
     with ProcessPoolExecutor(workers) as pool:

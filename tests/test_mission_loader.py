@@ -285,6 +285,16 @@ def test_overrides_are_applied_and_validated() -> None:
     assert "timeout: 30" in loaded.text
 
 
+def test_override_paths_take_brackets_for_indices() -> None:
+    dotted = load_mission(MISSIONS / "uris_follow.yaml", ["tasks.1.events.0.at=2.5"])
+    bracketed = load_mission(MISSIONS / "uris_follow.yaml", ["tasks[1].events[0].at=2.5"])
+    assert bracketed.data == dotted.data and bracketed.mission.tasks[1].events[0].at == 2.5
+    option = "tasks[1].events[7].at=2.5"
+    (d,) = problems(MISSIONS / "uris_follow.yaml", option)
+    assert (d.col, d.path) == (option.index("7") + 1, "tasks.1.events.7")
+    assert "expected an index 0..0, got '7'" in d.message
+
+
 def test_override_diagnostics_point_at_the_option() -> None:
     option = "behaviors.target_following.dofs.yaw.sonql.alpha=fast"
     (d,) = problems(MISSIONS / "uris_follow.yaml", option)

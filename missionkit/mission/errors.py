@@ -71,3 +71,7 @@ class MissionInvalid(Exception):
     def __init__(self, diagnostics: list[Diagnostic]) -> None:
         self.diagnostics = diagnostics
         super().__init__("\n".join(d.format() for d in diagnostics))
+
+    def __reduce__(self) -> tuple[type[MissionInvalid], tuple[list[Diagnostic]]]:
+        # From a sweep's worker process: rebuilt from the diagnostics, not the message.
+        return (MissionInvalid, (self.diagnostics,))

@@ -214,9 +214,13 @@ class _Override:
     source: SourceMap
 
 
+_INDEXED = re.compile(r"([^\[\]]+)((?:\[\d+\])+)")
+
+
 def _parse_override(text: str) -> _Override:
     if "=" not in text:
-        message = f"expected PATH=VALUE (e.g. tasks.0.timeout=30), got {text!r}"
+        example = "tasks.0.timeout=30 or tasks[0].timeout=30"
+        message = f"expected PATH=VALUE (e.g. {example}), got {text!r}"
         raise MissionInvalid(_fail(1, (), message))
     path_text, value_text = text.split("=", 1)
     segments: list[str] = []
@@ -224,10 +228,22 @@ def _parse_override(text: str) -> _Override:
     col = 1
     for raw in path_text.split("."):
         segment = raw.strip()
+        start = col + len(raw) - len(raw.lstrip())
         if not segment:
             raise MissionInvalid(_fail(col, (path_text,), f"empty name in the path '{path_text}'"))
-        segments.append(segment)
-        cols.append(col + len(raw) - len(raw.lstrip()))
+        # tasks[1] is tasks.1, as a diagnostic's path would be written in Python
+        indexed = _INDEXED.fullmatch(segment)
+        if indexed:
+            name = indexed.group(1)
+            segments.append(name)
+            cols.append(start)
+            at = start + len(name)
+            for m in re.finditer(r"\[(\d+)\]", indexed.group(2)):
+                segments.append(m.group(1))
+                cols.append(at + m.start() + 1)
+        else:
+            segments.append(segment)
+            cols.append(start)
         col += len(raw) + 1
     try:
         value, source = parse_text(
