@@ -9,15 +9,22 @@ from __future__ import annotations
 
 from collections.abc import Iterable, Sequence
 from concurrent.futures import ProcessPoolExecutor
-from typing import Any
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    from missionkit.mission.loader import LoadedMission
 
 
 def run_seed(path: str, seed: int, overrides: Sequence[str] = ()) -> dict[str, Any]:
     """The summary of one run of the mission at ``path`` (no run directory)."""
     from missionkit.mission.loader import load_mission
+
+    return _summary(load_mission(path, overrides), seed)
+
+
+def _summary(loaded: LoadedMission, seed: int) -> dict[str, Any]:
     from missionkit.runner import MissionRun, RunOptions
 
-    loaded = load_mission(path, overrides)
     return MissionRun(loaded, RunOptions(seed=seed)).run().summary
 
 
@@ -32,9 +39,9 @@ def sweep(
     from missionkit.mission.loader import load_mission
 
     seeds = list(seeds)
-    load_mission(path, overrides)
+    loaded = load_mission(path, overrides)
     if workers <= 1:
-        return [run_seed(path, s, overrides) for s in seeds]
+        return [_summary(loaded, s) for s in seeds]
     with ProcessPoolExecutor(workers) as pool:
         return list(pool.map(run_seed, [path] * len(seeds), seeds, [tuple(overrides)] * len(seeds)))
 

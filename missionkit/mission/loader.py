@@ -214,7 +214,8 @@ class _Override:
     source: SourceMap
 
 
-_INDEXED = re.compile(r"([^\[\]]+)((?:\[\d+\])+)")
+_INDEXED = re.compile(r"([^\[\]]+)((?:\[\d+\])+)")  # tasks[1][0]: a name, then indices
+_INDEX = re.compile(r"\[(\d+)\]")
 
 
 def _parse_override(text: str) -> _Override:
@@ -238,7 +239,7 @@ def _parse_override(text: str) -> _Override:
             segments.append(name)
             cols.append(start)
             at = start + len(name)
-            for m in re.finditer(r"\[(\d+)\]", indexed.group(2)):
+            for m in _INDEX.finditer(indexed.group(2)):
                 segments.append(m.group(1))
                 cols.append(at + m.start() + 1)
         else:

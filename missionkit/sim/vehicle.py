@@ -21,6 +21,7 @@ and the tests hold the loop to it.
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -133,6 +134,12 @@ def _euler_steps(
     return k, stopped
 
 
+@functools.cache
+def warm_up() -> None:
+    """Compile (or load from numba's disk cache) :func:`_euler_steps`; once per process."""
+    _euler_steps(np.zeros(4), np.zeros(4), *(0.0,) * 7, np.ones(15), _NO_TANK, 0, 0.1)
+
+
 class Vehicle:
     """The simulated vehicle: its state, its equations of motion and their integration."""
 
@@ -171,8 +178,7 @@ class Vehicle:
             [*map(float, start.position), math.radians(float(start.yaw_deg))]
         )
         self.nu: FloatArray = np.zeros(4)
-        # Compiled (or loaded from numba's disk cache) here, before any run's clock starts.
-        _euler_steps(np.zeros(4), np.zeros(4), *(0.0,) * 7, self._params, _NO_TANK, 0, 0.1)
+        warm_up()  # before any run's clock starts
         self.time: float = 0.0
         self.collisions: int = 0
         self.in_contact: bool = False
