@@ -48,6 +48,10 @@ behaviors:
           epsilon: 0.4           # Table I: epsilon = 0.4
           hidden: [6]            # Table I: layer 1: 6 neurons
           database: {size: 50, density: 0.1}   # Table I: up to 50 samples; density: assumption
+          sweeps_per_step: 27    # assumption: the learning thread's CPU per step grows with
+                                 # the period: URIS's 10 sweeps in 0.3 s -> 27 in ODIN's 0.8 s
+                                 # (seeds 0-511: with 10, 501/512 missions succeed and X
+                                 # converges within 350 iterations in 488; with 27, 509 and 511)
       y:
         state: [f_y, df_y]
         action: {range: [-1.0, 1.0], resolution: 21}
@@ -63,6 +67,7 @@ behaviors:
           epsilon: 0.4
           hidden: [3]            # Table I: layer 1: 3 neurons
           database: {size: 50, density: 0.1}
+          sweeps_per_step: 27    # assumption, as for x
       z:
         state: [f_z, df_z]
         action: {range: [-1.0, 1.0], resolution: 21}
@@ -78,6 +83,7 @@ behaviors:
           epsilon: 0.4
           hidden: [3]            # Table I: layer 1: 3 neurons
           database: {size: 50, density: 0.1}
+          sweeps_per_step: 27    # assumption, as for x
   recovery:                      # 000 §IV-A: "moves the vehicle horizontally and vertically";
     type: recovery               # "The activation level is contrary to that of the tracking"
     complement_of: tracking
@@ -100,11 +106,14 @@ tasks:
   - name: learn_z
     learn: [tracking.z]
     idle: [tracking.x]
-    events:                      # the target goes up and down (assumption: 0.6-2.0 m deep at
-      - at: 0.0                  # 5 cm/s), so that "too high" and "too low" are both seen
-        target_motion:
-          type: waypoints
-          points: [[0.0, 0.5, 0.6], [0.0, 0.5, 2.0]]
+    events:                      # the target goes up and down (assumption: 1.0-2.0 m deep at
+      - at: 0.0                  # 5 cm/s), so that "too high" and "too low" are both seen.
+        target_motion:           # Level with it, the vehicle stays (nearly) out of the
+          type: waypoints        # surface's and floor's repulsion (0.315 + 0.8 m: 1.12-1.88 m
+          points: [[0.0, 0.5, 1.0], [0.0, 0.5, 2.0]]   # deep). From 0.6 m (the first version) a
+          # target left near the surface when learn_z ended held the vehicle in the surface's
+          # zone during learn_x; the repulsion's activation damps every DOF's action (one
+          # activation per behavior), and X timed out in 5 of 1024 seeds (0 from 1.0 m)
           speed: 0.05
           loop: true
     until: [{converged: {dof: tracking.z, window: 40}}]
