@@ -105,6 +105,10 @@ tasks:
     timeout: 560                 # 700 iterations at 0.8 s
   - name: learn_z
     learn: [tracking.z]
+    adapt: [tracking.y]          # Y, learned, goes on learning from its greedy actions (as in
+                                 # follow): a Y that converged on a lucky streak is corrected
+                                 # here (seeds 0-1535 fail 4 times, 7 with Y greedy); adapting
+                                 # Y and Z in learn_x as well made Y follow worse (rejected)
     idle: [tracking.x]
     events:                      # the target goes up and down (assumption: 1.0-2.0 m deep at
       - at: 0.0                  # 5 cm/s), so that "too high" and "too low" are both seen.
