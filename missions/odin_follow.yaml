@@ -48,10 +48,10 @@ behaviors:
           epsilon: 0.4           # Table I: epsilon = 0.4
           hidden: [6]            # Table I: layer 1: 6 neurons
           database: {size: 50, density: 0.1}   # Table I: up to 50 samples; density: assumption
-          sweeps_per_step: 27    # assumption: the learning thread's CPU per step grows with
-                                 # the period: URIS's 10 sweeps in 0.3 s -> 27 in ODIN's 0.8 s
-                                 # (seeds 0-511: with 10, 501/512 missions succeed and X
-                                 # converges within 350 iterations in 488; with 27, 509 and 511)
+          # sweeps_per_step unset: 27 a step from the 0.8 s period (10 per 0.3 s; assumption:
+          # the learning thread's CPU per step grows with the period). Seeds 0-511: with 10,
+          # 501/512 missions succeed and X converges within 350 iterations in 488; with 27,
+          # 509 and 511
       y:
         state: [f_y, df_y]
         action: {range: [-1.0, 1.0], resolution: 21}
@@ -67,7 +67,6 @@ behaviors:
           epsilon: 0.4
           hidden: [3]            # Table I: layer 1: 3 neurons
           database: {size: 50, density: 0.1}
-          sweeps_per_step: 27    # assumption, as for x
       z:
         state: [f_z, df_z]
         action: {range: [-1.0, 1.0], resolution: 21}
@@ -83,7 +82,6 @@ behaviors:
           epsilon: 0.4
           hidden: [3]            # Table I: layer 1: 3 neurons
           database: {size: 50, density: 0.1}
-          sweeps_per_step: 27    # assumption, as for x
   recovery:                      # 000 §IV-A: "moves the vehicle horizontally and vertically";
     type: recovery               # "The activation level is contrary to that of the tracking"
     complement_of: tracking

@@ -455,6 +455,17 @@ def test_seeds_are_deterministic_and_per_dof() -> None:
     assert actions(5) != actions(6)
 
 
+def test_sweeps_per_step_follow_the_behavior_period_unless_set() -> None:
+    """Unset, a DOF sweeps 10 times per 0.3 s of its vehicle's period; set, as set."""
+    spec = models.SonqlBehavior(type="sonql", dofs={"x": dof_spec()})
+    uris = LearnedBehavior("follow", spec, URIS).unit("x").learner.settings
+    odin = LearnedBehavior("follow", spec, ODIN).unit("x").learner.settings
+    assert (URIS.behavior_period, ODIN.behavior_period) == (0.3, 0.8)
+    assert (uris.sweeps_per_step, odin.sweeps_per_step) == (10, 27)
+    own = models.SonqlBehavior(type="sonql", dofs={"x": dof_spec(sweeps_per_step=4)})
+    assert LearnedBehavior("follow", own, ODIN).unit("x").learner.settings.sweeps_per_step == 4
+
+
 def test_learner_swap_and_checkpoint(tmp_path: Path) -> None:
     b = follower(sweeps_per_step=2)
     u = b.unit("x")

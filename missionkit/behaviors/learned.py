@@ -53,6 +53,10 @@ MODES: tuple[DofMode, ...] = ("learning", "adapting", "greedy", "idle")
 LEARNING_MODES: frozenset[DofMode] = frozenset({"learning", "adapting"})
 #: Rewards the rolling mean runs over (the papers' Fig. 17/12 measure).
 REWARD_WINDOW = models.CONVERGENCE_WINDOW
+#: Deterministic-mode sweeps per second of behavior period when a DOF sets none: the
+#: learner's 10 a step at URIS's 0.3 s. The papers' learning thread has the CPU a period
+#: leaves, so a longer period gets proportionally more (ODIN's 0.8 s: 27).
+SWEEPS_PER_SECOND = 10 / 0.3
 
 
 Readings = Mapping[str, float]
@@ -95,8 +99,16 @@ class RewardFunction:
         return self.default
 
 
-def build_learner(spec: models.SonqlDof, seed: int) -> SONQL:
-    """A fresh SONQL learner from a DOF's spec (imports torch and numba on first use)."""
+def sweeps_per_step(spec: models.SonqlDof, period: float) -> int:
+    """The DOF's own ``sweeps_per_step``, else :data:`SWEEPS_PER_SECOND` over ``period``."""
+    if spec.sonql.sweeps_per_step is not None:
+        return spec.sonql.sweeps_per_step
+    return max(1, round(SWEEPS_PER_SECOND * period))
+
+
+def build_learner(spec: models.SonqlDof, seed: int, period: float) -> SONQL:
+    """A fresh SONQL learner from a DOF's spec and the vehicle's behavior period (imports
+    torch and numba on first use)."""
     from missionkit.learning.sonql import SONQL
 
     s = spec.sonql
@@ -111,9 +123,8 @@ def build_learner(spec: models.SonqlDof, seed: int) -> SONQL:
         "database_size": s.database.size,
         "density": s.database.density,
         "seed": seed,
+        "sweeps_per_step": sweeps_per_step(spec, period),
     }
-    if s.sweeps_per_step is not None:
-        settings["sweeps_per_step"] = s.sweeps_per_step
     return SONQL.from_settings(**settings)
 
 
@@ -125,7 +136,9 @@ class LearnedDof:
     ``mean_reward``, ``mode``, ``epsilon``.
     """
 
-    def __init__(self, behavior: str, dof: str, spec: models.SonqlDof, seed: int) -> None:
+    def __init__(
+        self, behavior: str, dof: str, spec: models.SonqlDof, seed: int, period: float
+    ) -> None:
         self.behavior = behavior
         self.dof = dof
         self.ref = f"{behavior}.{dof}"
@@ -133,7 +146,7 @@ class LearnedDof:
         self.state_vars: tuple[str, ...] = tuple(spec.state)
         self.reward_fn = RewardFunction(spec.reward)
         self.seed = seed
-        self._learner = build_learner(spec, seed)
+        self._learner = build_learner(spec, seed, period)
         self._adapt_below = spec.sonql.adapt_below
         self._lost = spec.reward.lost
         self._mode: DofMode = "greedy"
@@ -273,7 +286,9 @@ class LearnedBehavior(Behavior[models.SonqlBehavior]):
                 f"'{profile.name}' (it controls {', '.join(self.dofs)})"
             )
         self.units: dict[str, LearnedDof] = {
-            dof: LearnedDof(name, dof, dof_spec, derive_seed(seed, name, dof))
+            dof: LearnedDof(
+                name, dof, dof_spec, derive_seed(seed, name, dof), profile.behavior_period
+            )
             for dof, dof_spec in spec.dofs.items()
         }
         self._slots = [(self.index[d], u) for d, u in self.units.items()]

@@ -208,7 +208,12 @@ class SonqlSpec(StrictModel):
     )
     database: DatabaseSpec = Field(DatabaseSpec())
     sweeps_per_step: PosInt | None = Field(
-        None, description="Database sweeps per behavior step in deterministic mode."
+        None,
+        description=(
+            "Database sweeps per behavior step in deterministic mode. null: 10 per 0.3 s of "
+            "the vehicle's behavior period (URIS 10, ODIN 27), as the papers' learning thread "
+            "has the CPU a period leaves."
+        ),
     )
     adapt_below: float | None = Field(
         0.95,
