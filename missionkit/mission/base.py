@@ -20,7 +20,8 @@ NonNegFloat = Annotated[float, Field(ge=0, allow_inf_nan=False)]
 PosInt = Annotated[int, Field(ge=1)]
 Vec2 = Annotated[list[FiniteFloat], Len(2, 2)]
 Vec3 = Annotated[list[FiniteFloat], Len(3, 3)]
-Name = Annotated[str, Field(min_length=1, pattern=r"^[A-Za-z_][A-Za-z0-9_]*$")]
+NAME_PATTERN = r"^[A-Za-z_][A-Za-z0-9_]*$"
+Name = Annotated[str, Field(min_length=1, pattern=NAME_PATTERN)]
 
 
 class StrictModel(BaseModel):

@@ -9,7 +9,7 @@ the loader can point at its line.
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Collection, Sequence
 
 from pydantic import BaseModel
 
@@ -54,6 +54,36 @@ def cross_check(mission: Mission, profile: VehicleProfile) -> list[Problem]:
     return _Checker(mission, profile).run()
 
 
+def priority_problems(priority: Sequence[str], behaviors: Collection[str]) -> list[Problem]:
+    """The priority list against the declared behaviors: a name not declared or listed twice,
+    a behavior not listed.
+
+    Needs only the names, so the loader also runs it on a file whose fields do not validate:
+    the most common slip, a behavior renamed in one place only, shows with the field errors.
+    """
+    problems: list[Problem] = []
+    first: dict[str, int] = {}
+    for i, name in enumerate(priority):
+        if name not in behaviors:
+            problems.append(Problem(("priority", i), _undeclared(name, behaviors)))
+        elif name in first:
+            message = f"'{name}' is listed twice (first at priority.{first[name]})"
+            problems.append(Problem(("priority", i), message))
+        first.setdefault(name, i)
+    for name in behaviors:
+        if name not in priority:
+            message = (
+                f"behavior '{name}' is not in priority: add it to the priority list "
+                "(highest priority first)"
+            )
+            problems.append(Problem(("behaviors", name), message))
+    return problems
+
+
+def _undeclared(name: str, behaviors: Collection[str]) -> str:
+    return f"'{name}' is not a declared behavior{did_you_mean(name, behaviors)}"
+
+
 class _Checker:
     def __init__(self, mission: Mission, profile: VehicleProfile) -> None:
         self.m = mission
@@ -88,26 +118,11 @@ class _Checker:
     def declared(self, name: str, path: Path) -> bool:
         if name in self.m.behaviors:
             return True
-        self.add(path, f"'{name}' is not a declared behavior{did_you_mean(name, self.m.behaviors)}")
+        self.add(path, _undeclared(name, self.m.behaviors))
         return False
 
     def priority(self) -> None:
-        first: dict[str, int] = {}
-        for i, name in enumerate(self.m.priority):
-            if not self.declared(name, ("priority", i)):
-                continue
-            if name in first:
-                self.add(
-                    ("priority", i), f"'{name}' is listed twice (first at priority.{first[name]})"
-                )
-            first.setdefault(name, i)
-        for name in self.m.behaviors:
-            if name not in self.m.priority:
-                self.add(
-                    ("behaviors", name),
-                    f"behavior '{name}' is not in priority: add it to the priority list "
-                    "(highest priority first)",
-                )
+        self.problems += priority_problems(self.m.priority, self.m.behaviors)
 
     def dof_ref(self, ref: str, path: Path) -> None:
         """``behavior.dof`` of a learn/idle list or a ``converged`` condition."""

@@ -26,8 +26,8 @@ from pydantic import BaseModel, Discriminator, Field, Tag, ValidationError, crea
 from pydantic.fields import FieldInfo
 from pydantic_core import ErrorDetails
 
-from missionkit.mission.base import DOFS, Name, Path, Problem, did_you_mean
-from missionkit.mission.checks import cross_check
+from missionkit.mission.base import DOFS, NAME_PATTERN, Name, Path, Problem, did_you_mean
+from missionkit.mission.checks import cross_check, priority_problems
 from missionkit.mission.errors import ROOT, Diagnostic, MissionInvalid, describe, dotted
 from missionkit.mission.models import BUILTIN_BEHAVIORS, CONDITION_KEYS, Mission
 from missionkit.mission.profile import VehicleProfile
@@ -86,6 +86,8 @@ def load_mission(
         diagnostics += profile_errors
     if mission is not None and profile is not None:
         diagnostics += [_at(source, p) for p in cross_check(mission, profile)]
+    else:  # the names can be checked all the same
+        diagnostics += [_at(source, p) for p in _raw_priority_problems(data)]
     if diagnostics:
         raise MissionInvalid(_ordered(diagnostics, file))
     assert mission is not None and profile is not None
@@ -147,6 +149,22 @@ def _extended_mission(extra: tuple[tuple[str, type[BaseModel]], ...]) -> type[Mi
     return create_model(
         "Mission", __base__=Mission, __module__=Mission.__module__, behaviors=behaviors
     )
+
+
+def _raw_priority_problems(data: Any) -> list[Problem]:
+    """:func:`priority_problems` of a file whose fields do not validate, when its priority
+    and behaviors' names are there to check (otherwise the field errors say what is wrong).
+    A behavior whose name is invalid has its own error and is left out of the check."""
+    if not isinstance(data, dict):
+        return []
+    priority, behaviors = data.get("priority"), data.get("behaviors")
+    if not isinstance(priority, list) or not isinstance(behaviors, dict):
+        return []
+    names = [*priority, *behaviors]
+    if not priority or not behaviors or not all(isinstance(n, str) for n in names):
+        return []
+    invalid = {("behaviors", n) for n in behaviors if not re.fullmatch(NAME_PATTERN, n)}
+    return [p for p in priority_problems(priority, behaviors) if p.path not in invalid]
 
 
 def _at(source: SourceMap, problem: Problem) -> Diagnostic:
