@@ -125,7 +125,10 @@ tasks:
                                  # its rewards is left alone)
     events:                      # assumption: a 0.8 m circle at 5 cm/s. Trailing ~0.9 m
       - at: 0.0                  # behind it, the vehicle stays within ~1.7 m of the center,
-        target_motion: {type: circle, center: [0.0, 0.0], radius: 0.8, speed: 0.05}
+        target_motion: {type: circle, center: [0.0, 0.0], radius: 0.8, speed: 0.05, lead: true}
         # about where the repulsion begins (1.63 m); a vehicle outside a 1.2 m circle was
-        # pressed into the wall's zone (X followed in 250/256 seeds, 253/256 with 0.8 m)
+        # pressed into the wall's zone (X followed in 250/256 seeds, 253/256 with 0.8 m).
+        # lead (assumption: as a person moving the target would): the target circles away
+        # from the vehicle, not into one that has its back to the wall (X followed in
+        # 3050/3068 of seeds 0-3071 with lead, 3028/3068 in a fixed sense)
     until: [{duration: 180}]

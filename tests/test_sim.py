@@ -433,6 +433,30 @@ def test_circle_is_joined_on_a_spiral() -> None:
     assert p[1] > 0.0  # and around, in the circle's sense
 
 
+@pytest.mark.parametrize("vehicle_angle_deg", [-60.0, -10.0, 10.0, 60.0, 170.0, -170.0])
+def test_circle_with_lead_goes_away_from_the_vehicle(vehicle_angle_deg: float) -> None:
+    """``lead``: whichever side of the target the vehicle is (by angle about the center),
+    the target's angle moves away from it, and it goes on in that sense."""
+    tank = TankGeometry(URIS_TANK)
+    mover = TargetMover(Target(position=[1.0, 0.0, 0.6]), tank, np.random.default_rng(0))
+    mover.set_motion(CircleMotion(type="circle", radius=1.0, speed=0.2, lead=True))
+    a = math.radians(vehicle_angle_deg)
+    vehicle = np.array([1.5 * math.cos(a), 1.5 * math.sin(a), 0.6, 0.0])
+
+    def gap() -> float:  # the target's angle from the vehicle's, about the center
+        p = mover.position
+        return abs(math.remainder(math.atan2(p[1], p[0]) - a, 2 * math.pi))
+
+    before = gap()
+    mover.step(0.5, vehicle)
+    assert gap() > before
+    # the sense is kept once decided, wherever the vehicle goes next
+    angle = math.atan2(mover.position[1], mover.position[0])
+    mover.step(0.5, -vehicle)
+    moved = math.remainder(math.atan2(mover.position[1], mover.position[0]) - angle, 2 * math.pi)
+    assert moved * -a > 0.0
+
+
 def test_waypoints() -> None:
     tank = TankGeometry(URIS_TANK)
     points = [[1.0, 0.0, 0.6], [1.0, 1.0, 0.6]]

@@ -307,6 +307,12 @@ class _Checker:
             for k, point in enumerate(motion.points):
                 self.inside((*path, "points", k), "the way-point", point)
         elif isinstance(motion, CircleMotion):
+            if motion.lead and "clockwise" in motion.model_fields_set:
+                self.add(
+                    (*path, "clockwise"),
+                    "a circle with lead: true takes its sense from the vehicle's position: "
+                    "drop clockwise",
+                )
             tank = self.m.world.tank
             cx, cy = motion.center
             if isinstance(tank, CylinderTank):

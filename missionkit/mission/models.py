@@ -58,6 +58,14 @@ class CircleMotion(StrictModel):
     radius: PosFloat = Field(description="Circle radius (m).")
     speed: PosFloat = Field(description="Speed along the circle (m/s).")
     clockwise: bool = False
+    lead: bool = Field(
+        False,
+        description=(
+            "Circle in the sense that takes the target away from the vehicle, decided from "
+            "their angles about the center when the motion starts: the target leads the "
+            "vehicle instead of circling into it (instead of `clockwise`)."
+        ),
+    )
 
 
 class WaypointMotion(StrictModel):

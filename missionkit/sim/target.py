@@ -32,7 +32,10 @@ class TargetMover:
     - circle: horizontal circle at the target's depth. ``clockwise`` is as seen from above
       the tank (looking down +z), i.e. the angle grows from +x toward +y, the sense a
       positive yaw rate turns the vehicle. A target off the circle joins it on a spiral at
-      ``speed`` (no jump; a quarter of it radial), then circles around the center.
+      ``speed`` (no jump; a quarter of it radial), then circles around the center. With
+      ``lead`` the sense is the one that takes the target's angle about the center away from
+      the vehicle's, decided at the motion's first step: a target circling into a vehicle
+      with its back to the wall pins it there, and no policy can follow that.
     - waypoints: straight legs at ``speed`` from the current position; after the last
       point it starts over (``loop``) or stops there.
     - random_walk: horizontal, at constant depth and ``speed``; the heading diffuses with
@@ -61,6 +64,7 @@ class TargetMover:
         """Switch to a new motion from wherever the target is now."""
         self.motion = motion
         self._retreating = False
+        self._lead_pending = isinstance(motion, CircleMotion) and motion.lead
         if isinstance(motion, CircleMotion):
             self._cx, self._cy = float(motion.center[0]), float(motion.center[1])
             self._radius = float(motion.radius)
@@ -89,6 +93,8 @@ class TargetMover:
             if vehicle is not None:
                 self._step_approach(m, dt, float(vehicle[0]), float(vehicle[1]))
         elif isinstance(m, CircleMotion):
+            if self._lead_pending and vehicle is not None:
+                self._lead_away(float(vehicle[0]), float(vehicle[1]))
             self._step_circle(m, dt)
         elif isinstance(m, WaypointMotion):
             self._step_waypoints(m, dt)
@@ -118,6 +124,12 @@ class TargetMover:
             self._x += k * dx
             self._y += k * dy
         self._retreating = m.retreat is not None and gap <= float(m.speed) * dt
+
+    def _lead_away(self, vx: float, vy: float) -> None:
+        self._lead_pending = False
+        ahead = math.remainder(self._angle - math.atan2(vy - self._cy, vx - self._cx), math.tau)
+        if ahead != 0.0:
+            self._omega = math.copysign(self._omega, ahead)
 
     def _step_circle(self, m: CircleMotion, dt: float) -> None:
         rho = math.hypot(self._x - self._cx, self._y - self._cy)
