@@ -64,8 +64,8 @@ class TargetMover:
         """Switch to a new motion from wherever the target is now."""
         self.motion = motion
         self._retreating = False
-        self._lead_pending = isinstance(motion, CircleMotion) and motion.lead
         if isinstance(motion, CircleMotion):
+            self._lead_pending = motion.lead
             self._cx, self._cy = float(motion.center[0]), float(motion.center[1])
             self._radius = float(motion.radius)
             dx, dy = self._x - self._cx, self._y - self._cy
