@@ -256,7 +256,7 @@ def run(
 ) -> None:
     """Run a mission in the simulated tank (exit 0 success, 1 failed task, 130 interrupted)."""
     loaded = _load_or_exit(file, overrides)
-    from missionkit.runner import MissionRun, RunOptions, default_run_dir
+    from missionkit.runner import MissionRun, RunOptions, WeightsError, default_run_dir
 
     target = out_dir if out_dir is not None else default_run_dir(loaded.mission.name)
     if target.exists():
@@ -271,8 +271,11 @@ def run(
     try:
         with contextlib.nullcontext() if quiet else out.status(preparing):
             mission_run = MissionRun(loaded, RunOptions(seed, target, realtime, weights))
+    except WeightsError as e:
+        print_plain(f"--weights: {e}", err)
+        raise typer.Exit(EXIT_INVALID) from None
     except (OSError, ValueError) as e:
-        print_plain(f"--weights: {weights}: {e}" if weights is not None else f"{file}: {e}", err)
+        print_plain(f"{file}: {e}", err)
         raise typer.Exit(EXIT_INVALID) from None
     result = _run_with_signals(mission_run, quiet)
     if not quiet:

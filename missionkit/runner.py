@@ -120,6 +120,11 @@ class _DofRecord:
     learning: RewardWindow = field(default_factory=lambda: RewardWindow(CONVERGENCE_WINDOW))
 
 
+class WeightsError(ValueError):
+    """``RunOptions.weights`` cannot start this mission's learned DOFs (missing, foreign,
+    or a network that does not fit the mission's)."""
+
+
 class MissionRun:
     """One run of a mission: the world, the behavior layer, the sequencer and the files."""
 
@@ -152,7 +157,10 @@ class MissionRun:
         self.learned = self.layer.learned_dofs()  # ["behavior.dof", ...]
         self.records = {ref: _DofRecord() for ref in self.learned}
         if options.weights is not None:
-            self.layer.load_weights(options.weights)
+            try:
+                self.layer.load_weights(options.weights)
+            except (OSError, ValueError) as e:
+                raise WeightsError(str(e)) from e
         # Run state.
         self.t = 0.0
         self.steps = 0

@@ -433,17 +433,32 @@ def test_existing_out_directory_exits_2_and_is_untouched(
     assert os.stat(out / "notes.txt").st_mtime_ns == before.st_mtime_ns
 
 
-@pytest.mark.parametrize("kind", ["file", "missing", "empty_dir"])
+@pytest.mark.parametrize("kind", ["file", "missing", "empty_dir", "garbage", "truncated", "misfit"])
 def test_bad_weights_exit_2(write_mission: Any, tmp_path: Path, kind: str) -> None:
+    from missionkit.learning.sonql import SONQL
+
     weights = tmp_path / "w"
+    checkpoint = weights / "weights" / f"{LEARNED[1]}.pt"
     if kind == "file":
         weights.write_text("not a run")
-    elif kind == "empty_dir":
+    elif kind != "missing":
         weights.mkdir()
+    if kind in ("truncated", "misfit"):
+        SONQL.from_settings(hidden=[4] if kind == "misfit" else [6]).save(checkpoint)
+    if kind == "truncated":
+        checkpoint.write_bytes(checkpoint.read_bytes()[:100])
+    elif kind == "garbage":
+        checkpoint.parent.mkdir()
+        checkpoint.write_bytes(b"not a checkpoint")
     out = tmp_path / "run"
     code, output = invoke("run", write_mission(), "--out", out, "--weights", weights)
-    assert code == 2
+    assert code == 2, output
     assert "--weights" in output and str(weights) in output
+    assert "Traceback" not in output
+    if kind in ("garbage", "truncated"):
+        assert "not a SONQL checkpoint" in output and LEARNED[1] in output
+    if kind == "misfit":  # the mission's hidden [6] against the checkpoint's [4]
+        assert "hidden [4] (wanted [6])" in output
     assert not out.exists()
 
 

@@ -6,6 +6,7 @@ learn a 1-D regulation task through a lagged velocity command within 300 iterati
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 import os
@@ -428,6 +429,42 @@ def test_load_rejects_other_files(tmp_path: Path) -> None:
     torch.save({"weights": torch.zeros(3)}, tmp_path / "other.pt")
     with pytest.raises(ValueError, match="not a SONQL checkpoint"):
         SONQL.load(tmp_path / "other.pt")
+    (tmp_path / "garbage.pt").write_bytes(b"not a checkpoint")
+    with pytest.raises(ValueError, match="not a SONQL checkpoint"):
+        SONQL.load(tmp_path / "garbage.pt")
+    good = SONQL.from_settings().save(tmp_path / "good.pt")
+    (tmp_path / "cut.pt").write_bytes(good.read_bytes()[:200])
+    with pytest.raises(ValueError, match="not a SONQL checkpoint"):
+        SONQL.load(tmp_path / "cut.pt")
+
+
+def test_load_under_new_settings_keeps_the_network_and_takes_the_rest(tmp_path: Path) -> None:
+    """A run started from earlier weights learns under its mission's settings."""
+    agent = SONQL.from_settings(seed=11, hidden=[6, 3], database_size=20, epsilon=0.3)
+    fill(agent, 40)
+    agent.learn(15)
+    path = agent.save(tmp_path / "x.pt")
+    new = SONQLSettings(
+        hidden=(6, 3), database_size=8, density=0.2, epsilon=0.05, action_resolution=5, seed=3
+    )
+    back = SONQL.load(path, new)
+    assert back.settings == new and back.actions.tolist() == [-1.0, -0.5, 0.0, 0.5, 1.0]
+    assert np.array_equal(back.q(GRID, GRID_A), agent.q(GRID, GRID_A))
+    np.testing.assert_array_equal(back.database.matrix, agent.database.matrix[-8:])  # newest
+    assert back.database.capacity == 8 and back.database.density == 0.2
+    assert (back.iterations, back.sweeps) == (agent.iterations, agent.sweeps)
+    # Exploration is the new seed's, not the checkpoint's.
+    fresh = SONQL(new)
+
+    def explored(learner: SONQL) -> list[float | None]:
+        picks = [learner.act_info([0.3, 0.0]) for _ in range(200)]
+        return [a if random else None for a, random in picks]
+
+    picked = explored(back)
+    assert picked == explored(fresh) and any(a is not None for a in picked)
+    for key, value in (("hidden", (6,)), ("state_dim", 3), ("action_range", (-0.5, 0.5))):
+        with pytest.raises(ValueError, match=f"does not fit: {key}"):
+            SONQL.load(path, dataclasses.replace(new, **{key: value}))
 
 
 # ---------------------------------------------------------------------------- divergence

@@ -22,6 +22,7 @@ from missionkit.runner import (
     MissionRun,
     RunOptions,
     RunResult,
+    WeightsError,
     default_run_dir,
     run_mission,
 )
@@ -237,7 +238,7 @@ def test_an_adapting_dof_keeps_learning_from_its_greedy_actions(
 
 def test_weights_without_any_checkpoint_are_refused(write_mission: Any, tmp_path: Path) -> None:
     (tmp_path / "empty").mkdir()
-    with pytest.raises(FileNotFoundError, match=r"target_following\.yaw\.pt"):
+    with pytest.raises(WeightsError, match=r"target_following\.yaw\.pt"):
         MissionRun(load_mission(write_mission()), RunOptions(weights=tmp_path / "empty"))
 
 

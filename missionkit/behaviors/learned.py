@@ -24,7 +24,7 @@ from __future__ import annotations
 import math
 import os
 from collections.abc import Callable, Mapping
-from typing import TYPE_CHECKING, Any, Literal
+from typing import TYPE_CHECKING, Literal
 
 import numpy as np
 
@@ -40,7 +40,7 @@ from missionkit.mission import models
 from missionkit.mission.profile import VehicleProfile
 
 if TYPE_CHECKING:
-    from missionkit.learning.sonql import SONQL
+    from missionkit.learning.sonql import SONQL, SONQLSettings
 
 __all__ = ["MODES", "REWARD_WINDOW", "DofMode", "LearnedBehavior", "LearnedDof", "RewardFunction"]
 
@@ -106,26 +106,25 @@ def sweeps_per_step(spec: models.SonqlDof, period: float) -> int:
     return max(1, round(SWEEPS_PER_SECOND * period))
 
 
-def build_learner(spec: models.SonqlDof, seed: int, period: float) -> SONQL:
-    """A fresh SONQL learner from a DOF's spec and the vehicle's behavior period (imports
+def learner_settings(spec: models.SonqlDof, seed: int, period: float) -> SONQLSettings:
+    """A DOF's learner settings from its spec and the vehicle's behavior period (imports
     torch and numba on first use)."""
-    from missionkit.learning.sonql import SONQL
+    from missionkit.learning.sonql import SONQLSettings
 
     s = spec.sonql
-    settings: dict[str, Any] = {
-        "state_dim": len(spec.state),
-        "action_range": tuple(spec.action.range),
-        "action_resolution": spec.action.resolution,
-        "alpha": s.alpha,
-        "gamma": s.gamma,
-        "epsilon": s.epsilon,
-        "hidden": list(s.hidden),
-        "database_size": s.database.size,
-        "density": s.database.density,
-        "seed": seed,
-        "sweeps_per_step": sweeps_per_step(spec, period),
-    }
-    return SONQL.from_settings(**settings)
+    return SONQLSettings(
+        state_dim=len(spec.state),
+        action_range=(spec.action.range[0], spec.action.range[1]),
+        action_resolution=spec.action.resolution,
+        alpha=s.alpha,
+        gamma=s.gamma,
+        epsilon=s.epsilon,
+        hidden=tuple(s.hidden),
+        database_size=s.database.size,
+        density=s.database.density,
+        seed=seed,
+        sweeps_per_step=sweeps_per_step(spec, period),
+    )
 
 
 class LearnedDof:
@@ -139,6 +138,8 @@ class LearnedDof:
     def __init__(
         self, behavior: str, dof: str, spec: models.SonqlDof, seed: int, period: float
     ) -> None:
+        from missionkit.learning.sonql import SONQL
+
         self.behavior = behavior
         self.dof = dof
         self.ref = f"{behavior}.{dof}"
@@ -146,7 +147,8 @@ class LearnedDof:
         self.state_vars: tuple[str, ...] = tuple(spec.state)
         self.reward_fn = RewardFunction(spec.reward)
         self.seed = seed
-        self._learner = build_learner(spec, seed, period)
+        self.settings = learner_settings(spec, seed, period)
+        self._learner = SONQL(self.settings)
         self._adapt_below = spec.sonql.adapt_below
         self._lost = spec.reward.lost
         self._mode: DofMode = "greedy"
@@ -191,10 +193,15 @@ class LearnedDof:
         self._learner = learner
 
     def load_weights(self, path: str | os.PathLike[str]) -> None:
-        """Replace the learner by a checkpoint written by ``SONQL.save``."""
+        """Replace the learner by a checkpoint written by ``SONQL.save``: its weights,
+        samples and counters under this DOF's settings (ValueError if its network does not
+        fit them)."""
         from missionkit.learning.sonql import SONQL
 
-        self.learner = SONQL.load(path)
+        try:
+            self.learner = SONQL.load(path, self.settings)
+        except ValueError as e:
+            raise ValueError(f"{self.ref}: {e}") from e
 
     @property
     def epsilon(self) -> float:

@@ -63,6 +63,15 @@ FloatArray = NDArray[np.float64]
 CHECKPOINT_FORMAT = "missionkit.sonql"
 CHECKPOINT_VERSION = 1
 
+#: The settings a checkpoint's weights are only meaningful under (SONQL.load with settings).
+_NETWORK_SETTINGS = ("state_dim", "hidden", "action_range")
+
+
+def _plain(value: Any) -> Any:
+    """Tuples as lists, as a mission file writes them."""
+    return list(value) if isinstance(value, tuple) else value
+
+
 # Divergence bound on |Q| in units of the largest possible return max(1, max|r|)/(1-gamma):
 # a learner ten times beyond what any policy could earn has certainly lost its footing.
 _Q_LIMIT_FACTOR = 10.0
@@ -523,24 +532,57 @@ class SONQL:
         return target
 
     @classmethod
-    def load(cls, path: str | os.PathLike[str]) -> SONQL:
+    def load(cls, path: str | os.PathLike[str], settings: SONQLSettings | None = None) -> SONQL:
         """Rebuild a learner from :meth:`save`; continuing it equals continuing the original.
 
-        Uses ``torch.load(weights_only=True)``: a checkpoint can hold only tensors and plain
-        values, never code. Raises ValueError for a file that is not a SONQL checkpoint.
+        With ``settings`` (a mission's, for a run that starts from earlier weights) the
+        checkpoint must hold the same network (``state_dim``, ``hidden``) over the same
+        ``action_range``; everything else is the new settings': the learning parameters,
+        the action grid's resolution, the seed of the exploration, and the database's size
+        and density (its newest samples are kept). Uses ``torch.load(weights_only=True)``:
+        a checkpoint can hold only tensors and plain values, never code. Raises ValueError
+        for a file that is not a SONQL checkpoint or a network that does not fit.
         """
-        obj = torch.load(Path(path), map_location="cpu", weights_only=True)
+        try:
+            obj = torch.load(Path(path), map_location="cpu", weights_only=True)
+        except (OSError, EOFError) as e:
+            raise ValueError(f"{path}: cannot be read ({e})") from e
+        except Exception as e:  # pickle, zip and torch errors: whatever a foreign file raises
+            raise ValueError(f"{path}: not a SONQL checkpoint ({type(e).__name__})") from e
         if not isinstance(obj, dict) or obj.get("format") != CHECKPOINT_FORMAT:
             raise ValueError(f"{path}: not a SONQL checkpoint")
         if obj.get("version") != CHECKPOINT_VERSION:
             raise ValueError(f"{path}: unsupported SONQL checkpoint version {obj.get('version')}")
-        agent = cls(SONQLSettings.from_dict(obj["settings"]))
+        try:
+            return cls._from_checkpoint(obj, settings)
+        except (KeyError, TypeError, AttributeError) as e:
+            raise ValueError(f"{path}: not a SONQL checkpoint (missing or bad {e})") from e
+        except ValueError as e:
+            raise ValueError(f"{path}: {e}") from e
+
+    @classmethod
+    def _from_checkpoint(cls, obj: Mapping[str, Any], settings: SONQLSettings | None) -> SONQL:
+        saved = SONQLSettings.from_dict(obj["settings"])
+        if settings is not None:
+            misfits = [
+                f"{key} {_plain(getattr(saved, key))} (wanted {_plain(getattr(settings, key))})"
+                for key in _NETWORK_SETTINGS
+                if getattr(saved, key) != getattr(settings, key)
+            ]
+            if misfits:
+                raise ValueError("the checkpoint's network does not fit: " + ", ".join(misfits))
+        agent = cls(saved if settings is None else settings)
         agent.load_state_dict(obj["weights"])
         db = dict(obj["database"])
-        db["data"] = db["data"].numpy()
-        db["seq"] = db["seq"].numpy()
+        data, seq = db["data"].numpy(), db["seq"].numpy()
+        if settings is not None:
+            keep = settings.database_size
+            data, seq = data[-keep:], seq[-keep:]
+            db.update(capacity=keep, density=settings.density)
+        db["data"], db["seq"] = data, seq
         agent.database = SampleDatabase.from_state_dict(db)
-        agent._rng.bit_generator.state = obj["rng"]
+        if settings is None:
+            agent._rng.bit_generator.state = obj["rng"]
         c = obj["counters"]
         agent.iterations = int(c["iterations"])
         agent.sweeps = int(c["sweeps"])
