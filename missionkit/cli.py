@@ -256,7 +256,7 @@ def run(
 ) -> None:
     """Run a mission in the simulated tank (exit 0 success, 1 failed task, 130 interrupted)."""
     loaded = _load_or_exit(file, overrides)
-    from missionkit.runner import MissionRun, RunOptions, WeightsError, default_run_dir
+    from missionkit.runner import EXIT_CODES, MissionRun, RunOptions, WeightsError, default_run_dir
 
     target = out_dir if out_dir is not None else default_run_dir(loaded.mission.name)
     if target.exists():
@@ -277,7 +277,15 @@ def run(
     except (OSError, ValueError) as e:
         print_plain(f"{file}: {e}", err)
         raise typer.Exit(EXIT_INVALID) from None
-    result = _run_with_signals(mission_run, quiet)
+    try:
+        result = _run_with_signals(mission_run, quiet)
+    except OSError as e:
+        reason = e.strerror or str(e)
+        if not target.exists():
+            print_plain(f"--out: cannot create {target}: {reason}", err)
+            raise typer.Exit(EXIT_INVALID) from None
+        print_plain(f"{target}: the run stopped: writing its files failed: {reason}", err)
+        raise typer.Exit(EXIT_CODES["failure"]) from None
     if not quiet:
         from missionkit.display import summary_table
 

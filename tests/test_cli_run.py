@@ -433,6 +433,39 @@ def test_existing_out_directory_exits_2_and_is_untouched(
     assert os.stat(out / "notes.txt").st_mtime_ns == before.st_mtime_ns
 
 
+def test_out_that_cannot_be_created_exits_2(write_mission: Any, tmp_path: Path) -> None:
+    (tmp_path / "a_file").write_text("keep me")
+    out = tmp_path / "a_file" / "run"
+    code, output = invoke("run", write_mission(), "--out", out, "--quiet")
+    assert code == 2, output
+    assert "--out: cannot create" in output and str(out) in output
+    assert (tmp_path / "a_file").read_text() == "keep me"
+
+
+def test_a_write_failure_mid_run_exits_1_with_the_files_so_far(
+    write_mission: Any, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    from missionkit.telemetry import RunDirectory
+
+    rows = 0
+    real_row = RunDirectory.row
+
+    def row_then_disk_full(self: RunDirectory, values: Any) -> None:
+        nonlocal rows
+        rows += 1
+        if rows > 5:
+            raise OSError(28, "No space left on device")
+        real_row(self, values)
+
+    monkeypatch.setattr(RunDirectory, "row", row_then_disk_full)
+    out = tmp_path / "run"
+    code, output = invoke("run", write_mission(), "--out", out, "--quiet")
+    assert code == 1, output
+    assert "writing its files failed: No space left on device" in output
+    assert len(read_telemetry(out / "telemetry.csv")["t"]) == 5
+    assert summary(out)["outcome"] == "failure"
+
+
 @pytest.mark.parametrize("kind", ["file", "missing", "empty_dir", "garbage", "truncated", "misfit"])
 def test_bad_weights_exit_2(write_mission: Any, tmp_path: Path, kind: str) -> None:
     from missionkit.learning.sonql import SONQL

@@ -331,9 +331,21 @@ class _Checker:
     def world(self) -> None:
         world = self.m.world
         hull = self.p.geometry.diameter / 2
-        self.inside(
-            ("world", "vehicle", "position"), "the vehicle start", world.vehicle.position, hull
+        tank = world.tank
+        room = (
+            tank.diameter if isinstance(tank, CylinderTank) else min(tank.length, tank.width),
+            tank.depth,
         )
+        if min(room) <= 2 * hull:
+            self.add(
+                ("world", "tank"),
+                f"the tank ({_g(room[0])} m across, {_g(room[1])} m deep) has no room for the "
+                f"vehicle's hull ({_g(2 * hull)} m across)",
+            )
+        else:
+            self.inside(
+                ("world", "vehicle", "position"), "the vehicle start", world.vehicle.position, hull
+            )
         self.inside(("world", "target", "position"), "the target start", world.target.position)
         self.motion(("world", "target", "motion"), world.target.motion)
         depth = world.tank.depth
