@@ -224,7 +224,7 @@ def tree(
         if output_format is TreeFormat.dot:
             sys.stdout.write(tree_dot(loaded.mission, loaded.profile, task))
         else:
-            out.print(tree_renderable(loaded.mission, loaded.profile, task))
+            out.print(tree_renderable(loaded.mission, loaded.profile, task), soft_wrap=False)
     except ValueError as e:
         print_plain(f"{file}: --task: {e}", err)
         raise typer.Exit(EXIT_INVALID) from None

@@ -24,6 +24,8 @@ def test_tree_text_lists_behaviors_highest_priority_first() -> None:
     assert positions == sorted(positions)
     assert out.count("HHCN k=2") == 3  # n - 1 nodes for n behaviors
     assert "sonql" in out and "hidden [6]" in out
+    # Lines longer than the output's width wrap, never lose their ends (80 columns here).
+    assert "ε=0.3" in out and "activation of target_following, yaw 0.5" in out
 
 
 def test_tree_dot_is_a_digraph_with_dominant_edges() -> None:
