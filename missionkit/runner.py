@@ -517,6 +517,7 @@ class MissionRun:
             "real_time_factor": round(self.t / wall, 2) if wall > 0 else None,
             "steps": self.steps,
             "behavior_period_s": self.period,
+            "weights": None if self.options.weights is None else str(self.options.weights),
             "tasks": self.task_results,
             "learning": learning,
             "safety": {

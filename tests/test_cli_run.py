@@ -537,6 +537,7 @@ def test_weights_of_a_converged_run_skip_its_learning(write_mission: Any, tmp_pa
     )
     assert code == 0, output
     s2 = summary(second)
+    assert s1["weights"] is None and s2["weights"] == str(first)
     assert s2["tasks"][0]["outcome"] == "success"
     assert s2["steps"] < s1["steps"]
     assert s2["steps"] <= 60
