@@ -50,6 +50,8 @@ class StepFacts:
     new_collisions: int
     wall_distance: float
     rewards: dict[str, float | None]  # "behavior.dof" -> reward this step (None: no sample)
+    #: behaviors below an active one in the task's priority (a higher one acted this step)
+    assisted: frozenset[str] = frozenset()
 
 
 @dataclass
@@ -184,6 +186,8 @@ class ActiveTask:
             return f"ran {cond.steps} steps" if self.steps >= cond.steps else None
         if isinstance(cond, ConvergedCond):
             spec, window = self._converged[id(cond)]
+            if spec.unassisted and spec.dof.split(".", 1)[0] in facts.assisted:
+                return None
             if window.reached(spec.threshold):
                 return f"{spec.dof} converged: mean{spec.window} {window.mean:.2f}"
             return None

@@ -156,6 +156,7 @@ class MissionRun:
         self.n_control = max(1, round(self.period / p.control_period))
         self.learned = self.layer.learned_dofs()  # ["behavior.dof", ...]
         self.records = {ref: _DofRecord() for ref in self.learned}
+        self._learned_behaviors = {ref.split(".", 1)[0] for ref in self.learned}
         if options.weights is not None:
             try:
                 self.layer.load_weights(options.weights)
@@ -252,6 +253,18 @@ class MissionRun:
         )
         return obs, readings
 
+    def _assisted(self, responses: Mapping[str, Response]) -> frozenset[str]:
+        """The learned behaviors with an active behavior above them in the task's priority."""
+        assert self.task is not None
+        above = False
+        assisted = []
+        for name in self.task.priority:
+            if above and name in self._learned_behaviors:
+                assisted.append(name)
+            response = responses.get(name)
+            above = above or (response is not None and response.activation > 0.0)
+        return frozenset(assisted)
+
     def _behavior_step(self) -> tuple[StepFacts, list[object] | None]:
         """One behavior period: sensors -> behaviors -> coordinator -> control -> vehicle."""
         assert self.task is not None and self.coordinator is not None
@@ -294,7 +307,7 @@ class MissionRun:
                 rec.learning.push(r)
             elif mode == "adapting":
                 rec.adapting += 1
-        facts = StepFacts(seen, new_collisions, wall, rewards)
+        facts = StepFacts(seen, new_collisions, wall, rewards, self._assisted(responses))
         # 7. telemetry (only for a run directory to write it to)
         row = None if self.dir is None else self._row(obs, readings, responses, final, facts)
         return facts, row

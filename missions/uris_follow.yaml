@@ -105,8 +105,12 @@ tasks:
           distance: 0.4
           retreat: 1.4
           speed: 0.1
-    until: [{converged: {dof: target_following.x, window: 40}}]
-    timeout: 180                 # 600 iterations
+    # unassisted (assumption: the papers' vehicle learned in the open): the task ends only
+    # at a step where the wall's repulsion is off, not on rewards it helped to earn: along
+    # the wall X can converge on reverse, the repulsion making the surge forward (X followed
+    # in 3064/3069 of seeds 0-3071 with it, 3050/3068 without). It can take longer.
+    until: [{converged: {dof: target_following.x, window: 40, unassisted: true}}]
+    timeout: 400                 # 1333 iterations
   - name: teleoperation_push     # 002 §4.2: "the behavior was tested applying with the
     events:                      # teleoperation behavior, an action that moved the vehicle
       - teleoperate:             # away from the target"

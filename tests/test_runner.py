@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import copy
 import json
 import re
 import threading
@@ -13,6 +14,7 @@ from typing import Any
 import numpy as np
 import pytest
 import torch
+from conftest import BASE_MISSION
 
 from missionkit import runner as runner_module
 from missionkit.learning import SONQL
@@ -234,6 +236,36 @@ def test_an_adapting_dof_keeps_learning_from_its_greedy_actions(
     record = summary["learning"][YAW]
     assert record["learning_iterations"] == 0
     assert record["adapting_iterations"] == learner.iterations - start_iterations
+
+
+@pytest.mark.parametrize("unassisted", [False, True])
+def test_an_unassisted_convergence_waits_for_the_behaviors_above_to_rest(
+    write_mission: Any, tmp_path: Path, unassisted: bool
+) -> None:
+    """Started 0.33 m from the wall (the repulsion acts from 0.6 m), with a bar any reward
+    meets: plain, the task ends at the first reward; unassisted, at the first step with the
+    repulsion off, once it has pushed the vehicle out of its zone."""
+    converged = {"dof": "target_following.yaw", "threshold": -1.0, "window": 1}
+    task = {
+        "name": "learn_yaw",
+        "learn": ["target_following.yaw"],
+        "idle": ["target_following.x"],
+        "until": [{"converged": {**converged, "unassisted": unassisted}}],
+        "timeout": 30,
+    }
+    world = copy.deepcopy(BASE_MISSION["world"])
+    world["vehicle"]["position"] = [-1.75, 0.0, 0.6]
+    out = tmp_path / "run"
+    result = run_mission(load_mission(write_mission([task], world=world)), RunOptions(out=out))
+    assert result.summary["tasks"][0]["outcome"] == "success"
+    repulsion = [
+        float(a) for a in read_telemetry(out / "telemetry.csv")["wall_avoidance.activation"]
+    ]
+    assert repulsion[0] > 0.0
+    if unassisted:
+        assert len(repulsion) > 3 and repulsion[-1] == 0.0 and min(repulsion[:-1]) > 0.0
+    else:
+        assert len(repulsion) <= 2 and repulsion[-1] > 0.0
 
 
 def test_weights_without_any_checkpoint_are_refused(write_mission: Any, tmp_path: Path) -> None:

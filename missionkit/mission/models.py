@@ -401,6 +401,12 @@ class ConvergedSpec(StrictModel):
     dof: DofRef
     threshold: float = Field(CONVERGENCE_THRESHOLD, ge=-1, le=1, allow_inf_nan=False)
     window: PosInt = CONVERGENCE_WINDOW
+    unassisted: bool = Field(
+        False,
+        description="Hold only at a step where no behavior of higher priority acts: a DOF "
+        "that reaches the threshold while, say, the wall's repulsion does part of its work "
+        "has not shown that it learned it.",
+    )
 
 
 class ConvergedCond(StrictModel):
