@@ -50,8 +50,8 @@ class StepFacts:
     new_collisions: int
     wall_distance: float
     rewards: dict[str, float | None]  # "behavior.dof" -> reward this step (None: no sample)
-    #: behaviors below an active one in the task's priority (a higher one acted this step)
-    assisted: frozenset[str] = frozenset()
+    #: of the task's ``watched`` behaviors, those that acted (activation > 0) this step
+    acting: frozenset[str] = frozenset()
 
 
 @dataclass
@@ -124,10 +124,19 @@ class ActiveTask:
         # id(condition) -> its full form and its own reward window (two conditions on one
         # DOF may use different windows).
         self._converged: dict[int, tuple[ConvergedSpec, RewardWindow]] = {}
+        # id(condition) -> the behaviors above its DOF's in this task (unassisted ones only)
+        self._above: dict[int, list[str]] = {}
         for cond in [*task.until, *task.abort]:
             if isinstance(cond, ConvergedCond):
                 conv = converged_spec(cond)
                 self._converged[id(cond)] = (conv, RewardWindow(conv.window))
+                behavior = conv.dof.split(".", 1)[0]
+                if conv.unassisted and behavior in self.priority:
+                    self._above[id(cond)] = self.priority[: self.priority.index(behavior)]
+        #: The behaviors whose activity the end conditions look at (``StepFacts.acting``).
+        self.watched: tuple[str, ...] = tuple(
+            b for b in self.priority if any(b in above for above in self._above.values())
+        )
         self._teleop = [e.teleoperate for e in task.events if isinstance(e, TeleopEvent)]
         self._motions = sorted(
             ((e.at, e.target_motion) for e in task.events if isinstance(e, TargetMotionEvent)),
@@ -186,7 +195,7 @@ class ActiveTask:
             return f"ran {cond.steps} steps" if self.steps >= cond.steps else None
         if isinstance(cond, ConvergedCond):
             spec, window = self._converged[id(cond)]
-            if spec.unassisted and spec.dof.split(".", 1)[0] in facts.assisted:
+            if any(b in facts.acting for b in self._above.get(id(cond), ())):
                 return None
             if window.reached(spec.threshold):
                 return f"{spec.dof} converged: mean{spec.window} {window.mean:.2f}"

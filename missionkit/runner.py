@@ -120,6 +120,9 @@ class _DofRecord:
     learning: RewardWindow = field(default_factory=lambda: RewardWindow(CONVERGENCE_WINDOW))
 
 
+_NOBODY: frozenset[str] = frozenset()
+
+
 class WeightsError(ValueError):
     """``RunOptions.weights`` cannot start this mission's learned DOFs (missing, foreign,
     or a network that does not fit the mission's)."""
@@ -156,7 +159,6 @@ class MissionRun:
         self.n_control = max(1, round(self.period / p.control_period))
         self.learned = self.layer.learned_dofs()  # ["behavior.dof", ...]
         self.records = {ref: _DofRecord() for ref in self.learned}
-        self._learned_behaviors = {ref.split(".", 1)[0] for ref in self.learned}
         if options.weights is not None:
             try:
                 self.layer.load_weights(options.weights)
@@ -253,18 +255,6 @@ class MissionRun:
         )
         return obs, readings
 
-    def _assisted(self, responses: Mapping[str, Response]) -> frozenset[str]:
-        """The learned behaviors with an active behavior above them in the task's priority."""
-        assert self.task is not None
-        above = False
-        assisted = []
-        for name in self.task.priority:
-            if above and name in self._learned_behaviors:
-                assisted.append(name)
-            response = responses.get(name)
-            above = above or (response is not None and response.activation > 0.0)
-        return frozenset(assisted)
-
     def _behavior_step(self) -> tuple[StepFacts, list[object] | None]:
         """One behavior period: sensors -> behaviors -> coordinator -> control -> vehicle."""
         assert self.task is not None and self.coordinator is not None
@@ -307,7 +297,11 @@ class MissionRun:
                 rec.learning.push(r)
             elif mode == "adapting":
                 rec.adapting += 1
-        facts = StepFacts(seen, new_collisions, wall, rewards, self._assisted(responses))
+        watched = self.task.watched  # mostly empty: no condition looks at who acted
+        acting = (
+            frozenset(b for b in watched if responses[b].activation > 0.0) if watched else _NOBODY
+        )
+        facts = StepFacts(seen, new_collisions, wall, rewards, acting)
         # 7. telemetry (only for a run directory to write it to)
         row = None if self.dir is None else self._row(obs, readings, responses, final, facts)
         return facts, row

@@ -108,7 +108,7 @@ def sweeps_per_step(spec: models.SonqlDof, period: float) -> int:
 
 def learner_settings(spec: models.SonqlDof, seed: int, period: float) -> SONQLSettings:
     """A DOF's learner settings from its spec and the vehicle's behavior period (imports
-    torch and numba on first use)."""
+    the learner's module, and with it torch, on first use)."""
     from missionkit.learning.sonql import SONQLSettings
 
     s = spec.sonql
@@ -146,7 +146,6 @@ class LearnedDof:
         self.spec = spec
         self.state_vars: tuple[str, ...] = tuple(spec.state)
         self.reward_fn = RewardFunction(spec.reward)
-        self.seed = seed
         self.settings = learner_settings(spec, seed, period)
         self._learner = SONQL(self.settings)
         self._adapt_below = spec.sonql.adapt_below
@@ -202,6 +201,11 @@ class LearnedDof:
             self.learner = SONQL.load(path, self.settings)
         except ValueError as e:
             raise ValueError(f"{self.ref}: {e}") from e
+
+    @property
+    def seed(self) -> int:
+        """The learner's seed (from the layer's seed and the behavior and DOF names)."""
+        return self.settings.seed
 
     @property
     def epsilon(self) -> float:
