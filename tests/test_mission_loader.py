@@ -336,6 +336,18 @@ def test_override_moves_a_cross_check_to_the_option() -> None:
         ("timeout", 1, "", "expected PATH=VALUE"),
         ("tasks..timeout=3", 7, "tasks..timeout", "empty name"),
         ("tasks.0.timeout=[1", 19, "tasks.0.timeout", "expected ',' or ']'"),
+        (
+            "behaviors.recovery.yaw_rate=0.3",
+            11,
+            "behaviors.recovery",
+            "the mission declares no behavior 'recovery' (did you mean 'target_recovery'?)",
+        ),
+        (
+            "behaviors.x.gain=0.3",
+            11,
+            "behaviors.x",
+            "(it declares wall_avoidance, teleoperation, target_following, target_recovery)",
+        ),
     ],
 )
 def test_bad_overrides(option: str, col: int, path: str, message: str) -> None:
@@ -469,6 +481,27 @@ def test_user_profile_errors_are_reported_in_the_profile_file(blind: Path) -> No
         (str(profile), 6, 17, "control_period")
     ]
     assert got[0].message == "must not exceed behavior_period (0.5 > 0.3)"
+
+
+def test_vertical_search_and_repulsion_need_heave(blind: Path) -> None:
+    text = blind.read_text().replace(
+        "wall_avoidance: {type: repulsion}", "wall_avoidance: {type: repulsion, vertical: true}"
+    )
+    text = text.replace(
+        "priority: [wall_avoidance, centering]",
+        "  search: {type: recovery, complement_of: centering, heave_amplitude: 0.2}\n"
+        "priority: [wall_avoidance, centering, search]",
+    )
+    blind.write_text(text)
+    got = problems(blind)
+    assert [d.path for d in got] == [
+        "behaviors.wall_avoidance.vertical",
+        "behaviors.search.heave_amplitude",
+    ]
+    assert all(
+        d.message == "vehicle 'blind' does not control DOF 'z' (heave): it controls x, yaw"
+        for d in got
+    )
 
 
 def test_missing_profile_file_is_reported_at_vehicle(blind: Path) -> None:

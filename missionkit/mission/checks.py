@@ -25,6 +25,7 @@ from missionkit.mission.models import (
     IntervalRegion,
     Mission,
     RecoveryBehavior,
+    RepulsionBehavior,
     SonqlBehavior,
     SonqlDof,
     TargetLostCond,
@@ -180,6 +181,10 @@ class _Checker:
                 self.add(at, "a behavior cannot be its own complement")
             else:
                 self.declared(spec.complement_of, at)
+        if isinstance(spec, RecoveryBehavior) and spec.heave_amplitude > 0:
+            self.controlled("z", (*path, "heave_amplitude"))
+        if isinstance(spec, RepulsionBehavior) and spec.vertical:
+            self.controlled("z", (*path, "vertical"))
         if isinstance(spec, SonqlBehavior):
             for dof, learned in spec.dofs.items():
                 self.controlled(dof, (*path, "dofs", dof))

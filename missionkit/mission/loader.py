@@ -279,7 +279,8 @@ def _apply_override(data: dict[str, Any], source: SourceMap, ov: _Override) -> l
     """Set ``ov.value`` at ``ov.path`` in ``data``; the marks there become the option's.
 
     Missing mappings on the way are created, so that a misspelt key is reported by
-    validation as an unknown key, with the model's did-you-mean.
+    validation as an unknown key, with the model's did-you-mean; a behavior's name, which
+    no model knows, is checked here.
     """
     node: Any = data
     done: Path = ()
@@ -304,6 +305,15 @@ def _apply_override(data: dict[str, Any], source: SourceMap, ov: _Override) -> l
             source.graft(here, ov.source, mark)
             return []
         if isinstance(node, dict) and key not in node:
+            if done == ("behaviors",):
+                names = [str(k) for k in node]
+                hint = did_you_mean(str(key), names) or f" (it declares {', '.join(names)})"
+                return _fail(
+                    col,
+                    here,
+                    f"the mission declares no behavior '{key}'{hint}: --set changes a "
+                    "declared behavior; declare a new one in the file",
+                )
             node[key] = {}
             source.graft(here, SourceMap(values={(): mark}), mark)
         node = node[key]
