@@ -14,7 +14,7 @@ import json
 import sys
 from enum import StrEnum
 from pathlib import Path
-from typing import Annotated, Any
+from typing import TYPE_CHECKING, Annotated, Any
 
 import typer
 from rich.console import Console
@@ -22,10 +22,13 @@ from rich.markup import escape
 
 from missionkit.mission.errors import Diagnostic, MissionInvalid
 
+if TYPE_CHECKING:
+    from pydantic import BaseModel
+
 #: Invalid input: a bad file, a bad option (click's usage-error code too).
 EXIT_INVALID = 2
 
-SCHEMA_ID = "urn:missionkit:schema:mission"
+SCHEMA_ID_PREFIX = "urn:missionkit:schema:"
 
 app = typer.Typer(
     name="missionkit",
@@ -134,22 +137,24 @@ def _count(n: int, noun: str) -> str:
     return f"{n} {noun}{'s' * (n != 1)}"
 
 
-def mission_schema() -> dict[str, Any]:
-    """The JSON Schema (draft 2020-12) of a mission file."""
+def mission_schema(profile: bool = False) -> dict[str, Any]:
+    """The JSON Schema (draft 2020-12) of a mission file, or of a vehicle profile file."""
     from missionkit.mission.models import Mission
+    from missionkit.mission.profile import VehicleProfile
 
-    schema = Mission.model_json_schema()
+    model: type[BaseModel] = VehicleProfile if profile else Mission
+    kind = "profile" if profile else "mission"
     return {
         "$schema": "https://json-schema.org/draft/2020-12/schema",
-        "$id": SCHEMA_ID,
-        **schema,
-        "title": "missionkit mission",
+        "$id": f"{SCHEMA_ID_PREFIX}{kind}",
+        **model.model_json_schema(),
+        "title": f"missionkit {'vehicle profile' if profile else 'mission'}",
     }
 
 
-def schema_text() -> str:
-    """:func:`mission_schema` as the text ``schemas/mission.schema.json`` holds."""
-    return json.dumps(mission_schema(), indent=2, ensure_ascii=False) + "\n"
+def schema_text(profile: bool = False) -> str:
+    """:func:`mission_schema` as the text ``schemas/{mission,profile}.schema.json`` holds."""
+    return json.dumps(mission_schema(profile), indent=2, ensure_ascii=False) + "\n"
 
 
 @app.command()
@@ -157,9 +162,12 @@ def schema(
     out_file: Annotated[
         Path | None, typer.Option("--out", metavar="FILE", help="Write it here instead.")
     ] = None,
+    profile: Annotated[
+        bool, typer.Option("--profile", help="The schema of a vehicle profile file instead.")
+    ] = False,
 ) -> None:
     """Print the JSON Schema of a mission file (for editors and other tools)."""
-    text = schema_text()
+    text = schema_text(profile)
     if out_file is None:
         sys.stdout.write(text)
         return

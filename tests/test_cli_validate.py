@@ -18,6 +18,8 @@ ROOT = Path(__file__).resolve().parent.parent
 SHIPPED = sorted((ROOT / "missions").glob("*.yaml"))
 MALFORMED = sorted((ROOT / "tests" / "malformed").glob("*.yaml"))
 SCHEMA_FILE = ROOT / "schemas" / "mission.schema.json"
+PROFILE_SCHEMA_FILE = ROOT / "schemas" / "profile.schema.json"
+PROFILES = sorted((ROOT / "missionkit" / "profiles").glob("*.yaml"))
 
 runner = CliRunner()
 
@@ -148,14 +150,19 @@ def test_user_text_is_printed_as_is(tmp_path: Path) -> None:
 # --------------------------------------------------------------------------- schema
 
 
-def test_schema_file_is_up_to_date() -> None:
-    code, out, _ = run("schema")
+SCHEMAS = {"mission": (SCHEMA_FILE, ()), "profile": (PROFILE_SCHEMA_FILE, ("--profile",))}
+
+
+@pytest.mark.parametrize("kind", SCHEMAS)
+def test_schema_file_is_up_to_date(kind: str) -> None:
+    path, flags = SCHEMAS[kind]
+    code, out, _ = run("schema", *flags)
     assert code == 0
-    assert out == SCHEMA_FILE.read_text(encoding="utf-8"), (
-        "schemas/mission.schema.json is stale: run "
-        "`missionkit schema --out schemas/mission.schema.json`"
+    assert out == path.read_text(encoding="utf-8"), (
+        f"schemas/{path.name} is stale: run `missionkit schema {' '.join(flags)} --out "
+        f"schemas/{path.name}`"
     )
-    assert out == schema_text()  # deterministic
+    assert out == schema_text(kind == "profile")  # deterministic
 
 
 def test_schema_out(tmp_path: Path) -> None:
@@ -166,18 +173,38 @@ def test_schema_out(tmp_path: Path) -> None:
     )
 
 
-def test_schema_is_draft_2020_12() -> None:
-    schema = json.loads(SCHEMA_FILE.read_text(encoding="utf-8"))
+@pytest.mark.parametrize("kind", SCHEMAS)
+def test_schema_is_draft_2020_12(kind: str) -> None:
+    schema = json.loads(SCHEMAS[kind][0].read_text(encoding="utf-8"))
     assert schema["$schema"] == "https://json-schema.org/draft/2020-12/schema"
-    assert schema["$id"] and schema["title"]
+    assert schema["$id"] == f"urn:missionkit:schema:{kind}" and schema["title"]
     jsonschema.Draft202012Validator.check_schema(schema)
 
 
-@pytest.mark.parametrize("path", SHIPPED, ids=lambda p: p.stem)
-def test_shipped_missions_match_the_schema(path: Path) -> None:
-    validator = jsonschema.Draft202012Validator(json.loads(SCHEMA_FILE.read_text(encoding="utf-8")))
+@pytest.mark.parametrize(
+    "path",
+    [*SHIPPED, *PROFILES],
+    ids=lambda p: f"{p.parent.name}/{p.stem}",
+)
+def test_shipped_files_match_their_schema(path: Path) -> None:
+    schema_file = PROFILE_SCHEMA_FILE if path in PROFILES else SCHEMA_FILE
+    validator = jsonschema.Draft202012Validator(json.loads(schema_file.read_text(encoding="utf-8")))
     data = yaml.safe_load(path.read_text(encoding="utf-8"))
     assert [e.message for e in validator.iter_errors(data)] == []
+    # The first line names the schema for editors, relative to the file.
+    first = path.read_text(encoding="utf-8").splitlines()[0]
+    assert first.startswith("# yaml-language-server: $schema=")
+    assert (path.parent / first.split("=", 1)[1]).resolve() == schema_file.resolve()
+
+
+def test_the_profile_schema_rejects_what_the_loader_rejects() -> None:
+    validator = jsonschema.Draft202012Validator(
+        json.loads(PROFILE_SCHEMA_FILE.read_text(encoding="utf-8"))
+    )
+    data = yaml.safe_load(PROFILES[0].read_text(encoding="utf-8"))
+    data["physics"]["mass"] = "heavy"
+    data["dofs"] = ["x", "surge"]
+    assert len(list(validator.iter_errors(data))) == 2
 
 
 # --------------------------------------------------------------------------- processes

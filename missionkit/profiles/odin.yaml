@@ -1,3 +1,5 @@
+# yaml-language-server: $schema=../../schemas/profile.schema.json
+#
 # ODIN, Autonomous Systems Laboratory, University of Hawaii: the first vehicle of the 000
 # paper (Table I, Figs. 9-14), URIS's larger sister.
 #

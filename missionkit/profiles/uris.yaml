@@ -1,3 +1,5 @@
+# yaml-language-server: $schema=../../schemas/profile.schema.json
+#
 # URIS, University of Girona: the vehicle of the 000/001/002 papers' tank experiments.
 #
 # [paper] = stated in /work/shared/papers (000: IEEE JOE, 001: HHCN, 002: Neural-Q).
