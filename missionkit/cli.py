@@ -89,20 +89,30 @@ def print_plain(line: str, console: Console = out) -> None:
 
 @app.command()
 def validate(
-    files: Annotated[list[str], typer.Argument(metavar="FILE", help="Mission files.")],
+    files: Annotated[list[str], typer.Argument(metavar="FILE", help="Mission files, or vehicle profile files.")],
     output_format: Annotated[
         Format, typer.Option("--format", help="text (one line per problem) or json.")
     ] = Format.text,
     overrides: SetOption = None,
 ) -> None:
-    """Check mission files: every problem of each, one per line (exit 2 if any)."""
-    from missionkit.mission.loader import load_mission
+    """Check mission files (or vehicle profile files): every problem of each, one per line
+    (exit 2 if any)."""
+    from missionkit.mission.loader import is_profile_file, load_mission, load_profile_file
 
     plugins = _plugin_specs()
     results: list[dict[str, Any]] = []
     for file in files:
+        kind = "profile" if is_profile_file(file) else "mission"
         try:
-            loaded = load_mission(file, overrides or (), plugins)
+            if kind == "profile":
+                p = load_profile_file(file, overrides or ())
+                what = (
+                    f"vehicle profile '{p.name}' ({_count(len(p.dofs), 'DOF')}, "
+                    f"{_count(len(p.thrusters), 'thruster')})"
+                )
+            else:
+                m = load_mission(file, overrides or (), plugins).mission
+                what = f"({_count(len(m.behaviors), 'behavior')}, {_count(len(m.tasks), 'task')})"
             diagnostics: list[Diagnostic] = []
         except MissionInvalid as e:
             diagnostics = e.diagnostics
@@ -111,6 +121,7 @@ def validate(
         results.append(
             {
                 "file": file,
+                "kind": kind,
                 "valid": not diagnostics,
                 "diagnostics": [d.to_dict() for d in diagnostics],
             }
@@ -122,11 +133,7 @@ def validate(
                 print_plain(d.format())
             err.print(f"[red]✗[/red] {escape(file)}: {_count(len(diagnostics), 'problem')}")
         else:
-            m = loaded.mission
-            out.print(
-                f"[green]✓[/green] {escape(file)}: valid "
-                f"({_count(len(m.behaviors), 'behavior')}, {_count(len(m.tasks), 'task')})"
-            )
+            out.print(f"[green]✓[/green] {escape(file)}: valid {escape(what)}")
     if output_format is Format.json:
         print_plain(json.dumps(results, indent=2))
     if not all(r["valid"] for r in results):

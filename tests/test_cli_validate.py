@@ -125,6 +125,34 @@ def test_usage_errors_exit_2(args: list[str]) -> None:
     assert code == 2
 
 
+def test_a_profile_file_is_validated_as_a_profile(tmp_path: Path) -> None:
+    code, out, _ = run("validate", *map(str, PROFILES), str(SHIPPED[0]))
+    assert code == 0, out
+    assert [line.split(": ", 1)[1] for line in out.splitlines()] == [
+        "valid vehicle profile 'odin' (4 DOFs, 8 thrusters)",
+        "valid vehicle profile 'uris' (3 DOFs, 4 thrusters)",
+        "valid (3 behaviors, 4 tasks)",  # odin_follow
+    ]
+    code, out, _ = run("validate", "--format", "json", str(PROFILES[0]), str(SHIPPED[0]))
+    assert [r["kind"] for r in json.loads(out)] == ["profile", "mission"]
+    # Its problems at its own lines, --set included.
+    mine = tmp_path / "mine.yaml"
+    mine.write_text(PROFILES[1].read_text(encoding="utf-8").replace("mass: 22.2", "mass: -1"))
+    code, out, _ = run("validate", str(mine), "--set", "behavior_period=fast")
+    assert code == 2
+    line = next(i for i, t in enumerate(mine.read_text().splitlines(), 1) if "mass: -1" in t)
+    assert out.splitlines() == [
+        f"{mine}:{line}:9: physics.mass: must be > 0 (got -1)",
+        "--set:1:17: behavior_period: expected a number, got the string 'fast'",
+    ]
+
+
+def test_a_profile_is_not_a_mission_to_run() -> None:
+    code, out, _ = run("tree", str(PROFILES[0]))
+    assert code == 2
+    assert out.startswith(f"{PROFILES[0]}:1:1: <root>: this is a vehicle profile, not a mission")
+
+
 def test_missing_file_and_directory() -> None:
     code, out, _ = run("validate", "does/not/exist.yaml", str(ROOT / "missions"))
     assert code == 2

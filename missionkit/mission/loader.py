@@ -39,6 +39,10 @@ M = TypeVar("M", bound=BaseModel)
 #: The file name diagnostics about ``--set`` options carry.
 OVERRIDE_FILE = "--set"
 
+#: Top-level keys only one of the two kinds of file has (``name``/``description``: both).
+MISSION_ONLY_KEYS = frozenset(Mission.model_fields) - frozenset(VehicleProfile.model_fields)
+PROFILE_ONLY_KEYS = frozenset(VehicleProfile.model_fields) - frozenset(Mission.model_fields)
+
 
 @dataclass(frozen=True, eq=False)
 class LoadedMission:
@@ -69,14 +73,20 @@ def load_mission(
     """
     file = str(path)
     fs_path = FsPath(path)
-    _, data, source = parse_file(fs_path, file)
-    diagnostics: list[Diagnostic] = []
-    for text in overrides:
-        try:
-            diagnostics += _apply_override(data, source, _parse_override(text))
-        except MissionInvalid as e:
-            diagnostics += e.diagnostics
-
+    data, source, diagnostics = _parsed(path, overrides)
+    if is_profile_data(data):
+        raise MissionInvalid(
+            [
+                Diagnostic(
+                    file,
+                    1,
+                    1,
+                    ROOT,
+                    "this is a vehicle profile, not a mission: a mission names it in "
+                    "'vehicle: PATH' (`missionkit validate` checks it as a profile)",
+                )
+            ]
+        )
     mission, errors = validate_data(mission_model(extra_behaviors), data, source)
     diagnostics += errors
     profile: VehicleProfile | None = None
@@ -107,6 +117,35 @@ def load_profile(ref: str, base_dir: FsPath, *, at: Mark | None = None) -> Vehic
     if diagnostics or profile is None:
         raise MissionInvalid(diagnostics)
     return profile
+
+
+def load_profile_file(path: str | FsPath, overrides: Sequence[str] = ()) -> VehicleProfile:
+    """Load, override and validate the vehicle profile file at ``path`` on its own.
+
+    Raises :class:`MissionInvalid` with every problem found.
+    """
+    data, source, diagnostics = _parsed(path, overrides)
+    profile, errors = validate_data(VehicleProfile, data, source)
+    diagnostics += errors
+    if profile is not None:
+        diagnostics += [_at(source, p) for p in profile.problems()]
+    if diagnostics or profile is None:
+        raise MissionInvalid(_ordered(diagnostics, str(path)))
+    return profile
+
+
+def is_profile_data(data: Mapping[str, Any]) -> bool:
+    """A file's top level is a vehicle profile's: vehicle keys, none of a mission's own."""
+    return not MISSION_ONLY_KEYS.intersection(data) and bool(PROFILE_ONLY_KEYS.intersection(data))
+
+
+def is_profile_file(path: str | FsPath) -> bool:
+    """Whether the YAML file at ``path`` parses to a vehicle profile's top level."""
+    try:
+        _, data, _ = parse_file(FsPath(path), str(path))
+    except MissionInvalid:
+        return False
+    return is_profile_data(data)
 
 
 def mission_model(extra_behaviors: Mapping[str, type[BaseModel]]) -> type[Mission]:
@@ -177,6 +216,20 @@ def _ordered(diagnostics: Iterable[Diagnostic], main_file: str) -> list[Diagnost
     rank = {main_file: 0, OVERRIDE_FILE: 1}
     unique = dict.fromkeys(diagnostics)
     return sorted(unique, key=lambda d: (rank.get(d.file, 2), d.file, d.line, d.col))
+
+
+def _parsed(
+    path: str | FsPath, overrides: Sequence[str]
+) -> tuple[dict[str, Any], SourceMap, list[Diagnostic]]:
+    """The data and marks of the file, with the overrides applied, and their problems."""
+    _, data, source = parse_file(FsPath(path), str(path))
+    diagnostics: list[Diagnostic] = []
+    for text in overrides:
+        try:
+            diagnostics += _apply_override(data, source, _parse_override(text))
+        except MissionInvalid as e:
+            diagnostics += e.diagnostics
+    return data, source, diagnostics
 
 
 def _load_profile(
