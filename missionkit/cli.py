@@ -89,7 +89,9 @@ def print_plain(line: str, console: Console = out) -> None:
 
 @app.command()
 def validate(
-    files: Annotated[list[str], typer.Argument(metavar="FILE", help="Mission files, or vehicle profile files.")],
+    files: Annotated[
+        list[str], typer.Argument(metavar="FILE", help="Mission files, or vehicle profile files.")
+    ],
     output_format: Annotated[
         Format, typer.Option("--format", help="text (one line per problem) or json.")
     ] = Format.text,

@@ -147,6 +147,27 @@ def test_a_profile_file_is_validated_as_a_profile(tmp_path: Path) -> None:
     ]
 
 
+def test_a_profile_whose_thrusters_cannot_drive_a_dof() -> None:
+    odin = next(p for p in PROFILES if p.stem == "odin")
+    # Three of the four horizontal thrusters turned to push down: surge, sway and yaw
+    # can no longer be driven one at a time (heave still can).
+    flags = [f"--set=thrusters.{i}.direction=[0.0, 0.0, 1.0]" for i in range(3)]
+    code, out, _ = run("validate", str(odin), *flags)
+    assert code == 2
+    assert [line.split(": ", 2)[1:] for line in out.splitlines()] == [
+        [
+            f"dofs.{i}",
+            f"no combination of the thrusters gives a pure {what}: the vehicle "
+            f"cannot be controlled in '{dof}'",
+        ]
+        for i, dof, what in (
+            (0, "x", "surge force"),
+            (1, "y", "sway force"),
+            (3, "yaw", "yaw moment"),
+        )
+    ]
+
+
 def test_a_profile_is_not_a_mission_to_run() -> None:
     code, out, _ = run("tree", str(PROFILES[0]))
     assert code == 2

@@ -504,6 +504,37 @@ def test_vertical_search_and_repulsion_need_heave(blind: Path) -> None:
     )
 
 
+def test_hold_depth_needs_heave_and_a_depth_controller(blind: Path) -> None:
+    text = blind.read_text().replace(
+        "  vehicle: {position: [0.0, 0.0, 0.5]}",
+        "  hold_depth: 0.5\n  vehicle: {position: [0.0, 0.0, 0.5]}",
+    )
+    blind.write_text(text)
+    (d,) = problems(blind)
+    assert (d.line, d.col, d.path) == (5, 15, "world.hold_depth")
+    assert d.message == "vehicle 'blind' does not control DOF 'z' (heave): it controls x, yaw"
+    # Heave but no depth gains: the run would have nothing to hold the depth with.
+    profile = blind.parent / "vehicles" / "blind.yaml"
+    profile.write_text(
+        PROFILE.replace("dofs: [x, yaw]", "dofs: [x, z, yaw]")
+        .replace("{x: 0.3, yaw: 0.5}", "{x: 0.3, z: 0.2, yaw: 0.5}")
+        .replace("{x: 15.0, yaw: 0.0}", "{x: 15.0, z: 15.0, yaw: 0.0}")
+        .replace("{x: 4.0, yaw: 0.3}", "{x: 4.0, z: 4.0, yaw: 0.3}")
+        .replace("{x: 24.0, yaw: 0.5}", "{x: 24.0, z: 24.0, yaw: 0.5}")
+        .replace("    yaw: {kp: 1.5}", "    z: {kp: 150.0}\n    yaw: {kp: 1.5}")
+        .replace(
+            "thrusters:\n",
+            "thrusters:\n  - {name: lift, position: [0.0, 0.0, 0.0], "
+            "direction: [0.0, 0.0, 1.0], max_thrust: 10.0}\n",
+        )
+    )
+    got = problems(blind)
+    assert [(d.line, d.path) for d in got] == [(5, "world.hold_depth")], got
+    assert got[0].message == (
+        "vehicle 'blind' has no depth controller to hold it: give its profile control.depth gains"
+    )
+
+
 def test_missing_profile_file_is_reported_at_vehicle(blind: Path) -> None:
     blind.write_text(blind.read_text().replace("vehicles/blind.yaml", "vehicles/none.yaml"))
     (d,) = problems(blind)

@@ -13,7 +13,7 @@ from collections.abc import Collection, Sequence
 
 from pydantic import BaseModel
 
-from missionkit.mission.base import Path, Problem, did_you_mean
+from missionkit.mission.base import DOF_NAMES, Path, Problem, did_you_mean
 from missionkit.mission.models import (
     Activation,
     ApproachMotion,
@@ -38,8 +38,6 @@ from missionkit.mission.models import (
     WaypointMotion,
 )
 from missionkit.mission.profile import CAMERA_VARIABLES, VehicleProfile
-
-_DOF_NAMES = {"x": "surge", "y": "sway", "z": "heave", "yaw": "yaw"}
 
 
 def _g(v: float) -> str:
@@ -143,7 +141,7 @@ class _Checker:
         if dof not in self.p.dofs:
             self.add(
                 path,
-                f"vehicle '{self.p.name}' does not control DOF '{dof}' ({_DOF_NAMES[dof]}): "
+                f"vehicle '{self.p.name}' does not control DOF '{dof}' ({DOF_NAMES[dof]}): "
                 f"it controls {', '.join(self.p.dofs)}",
             )
 
@@ -354,8 +352,18 @@ class _Checker:
         self.inside(("world", "target", "position"), "the target start", world.target.position)
         self.motion(("world", "target", "motion"), world.target.motion)
         depth = world.tank.depth
-        if world.hold_depth is not None and not 0 < world.hold_depth < depth:
-            self.add(
-                ("world", "hold_depth"),
-                f"must be between 0 and the tank depth {_g(depth)} m (got {_g(world.hold_depth)})",
-            )
+        if world.hold_depth is not None:
+            at: Path = ("world", "hold_depth")
+            if not 0 < world.hold_depth < depth:
+                self.add(
+                    at,
+                    f"must be between 0 and the tank depth {_g(depth)} m "
+                    f"(got {_g(world.hold_depth)})",
+                )
+            self.controlled("z", at)
+            if "z" in self.p.dofs and self.p.control.depth is None:
+                self.add(
+                    at,
+                    f"vehicle '{self.p.name}' has no depth controller to hold it: give its "
+                    "profile control.depth gains",
+                )

@@ -7,11 +7,22 @@ same shape named by path from the mission.
 
 from __future__ import annotations
 
+import math
+from collections.abc import Sequence
 from typing import Literal
 
 from pydantic import Field, field_validator
 
-from missionkit.mission.base import Dof, NonNegFloat, PosFloat, Problem, StrictModel, Vec3
+from missionkit.mission.base import (
+    DOF_NAMES,
+    DOFS,
+    Dof,
+    NonNegFloat,
+    PosFloat,
+    Problem,
+    StrictModel,
+    Vec3,
+)
 
 #: The variables each sensor provides; sonql states, reward regions and conditions name them.
 CAMERA_VARIABLES: tuple[str, ...] = ("f_x", "f_y", "f_z", "df_x", "df_y", "df_z", "target_seen")
@@ -89,6 +100,14 @@ class Thruster(StrictModel):
             raise ValueError("must not be the zero vector")
         return v
 
+    def generalized_force(self) -> tuple[float, float, float, float]:
+        """[X, Y, Z, N] per newton of thrust: the unit direction ``d`` and the yaw moment
+        ``(p x d)_z = p_x d_y - p_y d_x``."""
+        norm = math.sqrt(sum(c * c for c in self.direction))
+        dx, dy, dz = (c / norm for c in self.direction)
+        px, py = self.position[0], self.position[1]
+        return dx, dy, dz, px * dy - py * dx
+
 
 class Physics(StrictModel):
     """Fossen-style parameters over the controlled DOFs (no paper gives them: assumptions)."""
@@ -137,6 +156,7 @@ class VehicleProfile(StrictModel):
         """Cross-field checks, each at its own path (run by the loader)."""
         out: list[Problem] = []
         seen: set[str] = set()
+        seen_actuated: set[str] = set()
         for i, d in enumerate(self.dofs):
             if d in seen:
                 out.append(Problem(("dofs", i), f"DOF '{d}' is listed twice"))
@@ -152,6 +172,22 @@ class VehicleProfile(StrictModel):
             if missing:
                 path = tuple(field.split("."))
                 out.append(Problem(path, f"missing controlled DOF(s): {', '.join(missing)}"))
+        columns = [t.generalized_force() for t in self.thrusters]
+        base_rank = _rank(columns)
+        for i, d in enumerate(self.dofs):
+            if d in seen_actuated:
+                continue
+            seen_actuated.add(d)
+            pure = tuple(1.0 if k == d else 0.0 for k in DOFS)
+            if _rank([*columns, pure]) > base_rank:
+                out.append(
+                    Problem(
+                        ("dofs", i),
+                        f"no combination of the thrusters gives a pure {DOF_NAMES[d]} "
+                        f"{'moment' if d == 'yaw' else 'force'}: the vehicle cannot be "
+                        f"controlled in '{d}'",
+                    )
+                )
         if self.control_period > self.behavior_period:
             out.append(
                 Problem(
@@ -168,3 +204,19 @@ class VehicleProfile(StrictModel):
                 )
             )
         return out
+
+
+def _rank(vectors: Sequence[Sequence[float]], tol: float = 1e-9) -> int:
+    """The rank of a few short vectors (Gaussian elimination: validation runs without numpy)."""
+    rows = [list(v) for v in vectors]
+    rank = 0
+    for c in range(len(rows[0]) if rows else 0):
+        pivot = max(range(rank, len(rows)), key=lambda r: abs(rows[r][c]), default=None)
+        if pivot is None or abs(rows[pivot][c]) < tol:
+            continue
+        rows[rank], rows[pivot] = rows[pivot], rows[rank]
+        for r in range(rank + 1, len(rows)):
+            f = rows[r][c] / rows[rank][c]
+            rows[r] = [a - f * b for a, b in zip(rows[r], rows[rank], strict=True)]
+        rank += 1
+    return rank

@@ -41,17 +41,8 @@ def per_dof(table: Mapping[Dof, float], default: float = 0.0) -> tuple[float, fl
 
 
 def allocation_matrix(profile: VehicleProfile) -> FloatArray:
-    """B (4 x thrusters): generalized force [X, Y, Z, N] per newton of each thruster.
-
-    Column j is the unit direction d_j and the yaw moment (p_j x d_j)_z = p_x d_y - p_y d_x.
-    """
-    cols = []
-    for t in profile.thrusters:
-        d = np.asarray(t.direction, dtype=np.float64)
-        d = d / float(np.linalg.norm(d))
-        px, py = float(t.position[0]), float(t.position[1])
-        cols.append([d[0], d[1], d[2], px * d[1] - py * d[0]])
-    return np.array(cols, dtype=np.float64).T
+    """B (4 x thrusters): generalized force [X, Y, Z, N] per newton of each thruster."""
+    return np.array([t.generalized_force() for t in profile.thrusters], dtype=np.float64).T
 
 
 class ThrustAllocator:
