@@ -535,6 +535,22 @@ def test_hold_depth_needs_heave_and_a_depth_controller(blind: Path) -> None:
     )
 
 
+def test_steering_by_position_needs_a_positioning_sensor(tmp_path: Path) -> None:
+    uris = yaml.safe_load((ROOT / "missionkit" / "profiles" / "uris.yaml").read_text())
+    del uris["sensors"]["positioning"]
+    (tmp_path / "nopos.yaml").write_text(yaml.safe_dump(uris))
+    mission = (MISSIONS / "uris_follow.yaml").read_text().replace(
+        "vehicle: uris ", "vehicle: nopos.yaml "
+    )
+    (tmp_path / "m.yaml").write_text(mission)
+    (d,) = problems(tmp_path / "m.yaml")
+    assert d.path == "behaviors.wall_avoidance.type"
+    assert d.message == (
+        "a repulsion behavior steers by the vehicle's position in the tank, and vehicle "
+        "'uris' has no positioning sensor"
+    )
+
+
 def test_missing_profile_file_is_reported_at_vehicle(blind: Path) -> None:
     blind.write_text(blind.read_text().replace("vehicles/blind.yaml", "vehicles/none.yaml"))
     (d,) = problems(blind)

@@ -22,12 +22,15 @@ from missionkit.mission.models import (
     CircleRegion,
     ConvergedCond,
     CylinderTank,
+    HoverBehavior,
     IntervalRegion,
     Mission,
+    NavigationBehavior,
     RecoveryBehavior,
     RepulsionBehavior,
     SonqlBehavior,
     SonqlDof,
+    StrollBehavior,
     TargetLostCond,
     TargetMotionEvent,
     TargetSeenCond,
@@ -35,6 +38,7 @@ from missionkit.mission.models import (
     TeleopCommand,
     TeleoperationBehavior,
     TeleopEvent,
+    TransitBehavior,
     WaypointMotion,
 )
 from missionkit.mission.profile import CAMERA_VARIABLES, VehicleProfile
@@ -79,6 +83,16 @@ def priority_problems(priority: Sequence[str], behaviors: Collection[str]) -> li
     return problems
 
 
+#: Built-in behaviors that read the vehicle's pose (the walls' distance, a goal's bearing).
+_STEERS_BY_POSITION = (
+    RepulsionBehavior,
+    TransitBehavior,
+    HoverBehavior,
+    StrollBehavior,
+    NavigationBehavior,
+)
+
+
 def _undeclared(name: str, behaviors: Collection[str]) -> str:
     return f"'{name}' is not a declared behavior{did_you_mean(name, behaviors)}"
 
@@ -90,6 +104,7 @@ class _Checker:
         self.problems: list[Problem] = []
         self.variables = profile.sensors.variables()
         self.has_camera = profile.sensors.camera is not None
+        self.has_positioning = profile.sensors.positioning is not None
 
     def run(self) -> list[Problem]:
         self.priority()
@@ -179,6 +194,12 @@ class _Checker:
                 self.add(at, "a behavior cannot be its own complement")
             else:
                 self.declared(spec.complement_of, at)
+        if isinstance(spec, _STEERS_BY_POSITION) and not self.has_positioning:
+            self.add(
+                (*path, "type"),
+                f"a {spec.type} behavior steers by the vehicle's position in the tank, and "
+                f"vehicle '{self.p.name}' has no positioning sensor",
+            )
         if isinstance(spec, RecoveryBehavior) and spec.heave_amplitude > 0:
             self.controlled("z", (*path, "heave_amplitude"))
         if isinstance(spec, RepulsionBehavior) and spec.vertical:
