@@ -539,8 +539,10 @@ def test_steering_by_position_needs_a_positioning_sensor(tmp_path: Path) -> None
     uris = yaml.safe_load((ROOT / "missionkit" / "profiles" / "uris.yaml").read_text())
     del uris["sensors"]["positioning"]
     (tmp_path / "nopos.yaml").write_text(yaml.safe_dump(uris))
-    mission = (MISSIONS / "uris_follow.yaml").read_text().replace(
-        "vehicle: uris ", "vehicle: nopos.yaml "
+    mission = (
+        (MISSIONS / "uris_follow.yaml")
+        .read_text()
+        .replace("vehicle: uris ", "vehicle: nopos.yaml ")
     )
     (tmp_path / "m.yaml").write_text(mission)
     (d,) = problems(tmp_path / "m.yaml")
