@@ -138,17 +138,33 @@ class _Checker:
     def priority(self) -> None:
         self.problems += priority_problems(self.m.priority, self.m.behaviors)
 
-    def dof_ref(self, ref: str, path: Path) -> None:
-        """``behavior.dof`` of a learn/idle list or a ``converged`` condition."""
+    def dof_ref(self, ref: str, path: Path) -> bool:
+        """``behavior.dof`` of a learn/idle list or a ``converged`` condition: whether it names
+        a DOF of a declared sonql behavior."""
         name, dof = ref.rsplit(".", 1)
         if not self.declared(name, path):
-            return
+            return False
         spec = self.m.behaviors[name]
         if not isinstance(spec, SonqlBehavior):
             kind = getattr(spec, "type", type(spec).__name__)
             self.add(path, f"'{name}' is a {kind} behavior: only sonql behaviors learn")
-        elif dof not in spec.dofs:
+            return False
+        if dof not in spec.dofs:
             self.add(path, f"'{name}' learns no DOF '{dof}' (it declares {', '.join(spec.dofs)})")
+            return False
+        return True
+
+    def active_in(self, task: Task, ref: str, path: Path) -> bool:
+        """Whether the behavior of ``ref`` runs in ``task`` (a DOF learns only if it does)."""
+        name = ref.rsplit(".", 1)[0]
+        if task.behaviors is None or name in task.behaviors:
+            return True
+        self.add(
+            path,
+            f"'{name}' is not among this task's behaviors ({', '.join(task.behaviors)}): "
+            f"add it there, or '{ref}' never acts",
+        )
+        return False
 
     # ----------------------------------------------------------------- vehicle
 
@@ -262,7 +278,8 @@ class _Checker:
         listed_in: dict[str, str] = {}  # DOF ref -> the first mode list naming it
         for key in ("learn", "adapt", "idle"):
             for j, ref in enumerate(getattr(task, key)):
-                self.dof_ref(ref, (*path, key, j))
+                if self.dof_ref(ref, (*path, key, j)) and key != "idle":
+                    self.active_in(task, ref, (*path, key, j))
                 other = listed_in.setdefault(ref, key)
                 if other != key:
                     self.add(
@@ -272,10 +289,18 @@ class _Checker:
             for j, cond in enumerate(getattr(task, key)):
                 at: Path = (*path, key, j)
                 if isinstance(cond, ConvergedCond):
-                    if isinstance(cond.converged, str):
-                        self.dof_ref(cond.converged, (*at, "converged"))
-                    else:
-                        self.dof_ref(cond.converged.dof, (*at, "converged", "dof"))
+                    ref, at = (
+                        (cond.converged, (*at, "converged"))
+                        if isinstance(cond.converged, str)
+                        else (cond.converged.dof, (*at, "converged", "dof"))
+                    )
+                    known = self.dof_ref(ref, at) and self.active_in(task, ref, at)
+                    if known and listed_in.get(ref) == "idle":
+                        self.add(
+                            at,
+                            f"'{ref}' is idle in this task: it proposes nothing, so its "
+                            "rewards say nothing of its learning",
+                        )
                 elif isinstance(cond, TargetSeenCond):
                     self.camera("target_seen", (*at, "target_seen"))
                 elif isinstance(cond, TargetLostCond):
