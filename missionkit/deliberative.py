@@ -36,12 +36,6 @@ from missionkit.mission.models import (
 TaskOutcome = Literal["success", "failure", "aborted", "interrupted"]
 
 
-def converged_spec(cond: ConvergedCond) -> ConvergedSpec:
-    """The full form of a ``converged`` condition (the string form uses the defaults)."""
-    c = cond.converged
-    return c if isinstance(c, ConvergedSpec) else ConvergedSpec(dof=c)
-
-
 @dataclass
 class StepFacts:
     """What the sequencer needs to know of one behavior step."""
@@ -128,7 +122,7 @@ class ActiveTask:
         self._above: dict[int, list[str]] = {}
         for cond in [*task.until, *task.abort]:
             if isinstance(cond, ConvergedCond):
-                conv = converged_spec(cond)
+                conv = cond.spec
                 self._converged[id(cond)] = (conv, RewardWindow(conv.window))
                 behavior = conv.dof.split(".", 1)[0]
                 if conv.unassisted and behavior in self.priority:
@@ -248,7 +242,7 @@ class ActiveTask:
 
 def _describe(cond: Condition) -> str:
     if isinstance(cond, ConvergedCond):
-        s = converged_spec(cond)
+        s = cond.spec
         return f"{s.dof} converged (mean{s.window} >= {s.threshold:g})"
     ((key, value),) = cond.model_dump().items()
     return f"{key} {value}"

@@ -277,7 +277,8 @@ def test_task_timeout_fails_the_mission_and_skips_later_tasks(
             {
                 "name": "learn_yaw",
                 "learn": ["target_following.yaw"],
-                "until": [{"converged": "target_following.yaw"}],
+                # over 1 m from the wall: it cannot get within 1 cm of it in 3 s
+                "until": [{"wall_distance_below": 0.01}],
                 "timeout": 3,
             },
             {"name": "never_run", "until": [{"duration": 1}]},

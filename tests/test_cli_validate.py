@@ -113,7 +113,7 @@ def test_bad_set_value_names_the_field() -> None:
 
 
 def test_good_set_value() -> None:
-    code, out, _ = run("validate", str(SHIPPED[0]), "--set", "tasks.0.timeout=30")
+    code, out, _ = run("validate", str(SHIPPED[0]), "--set", "tasks.0.timeout=60")
     assert code == 0, out
 
 

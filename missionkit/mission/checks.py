@@ -22,6 +22,7 @@ from missionkit.mission.models import (
     CircleRegion,
     ConvergedCond,
     CylinderTank,
+    DurationCond,
     HoverBehavior,
     IntervalRegion,
     Mission,
@@ -30,6 +31,7 @@ from missionkit.mission.models import (
     RepulsionBehavior,
     SonqlBehavior,
     SonqlDof,
+    StepsCond,
     StrollBehavior,
     TargetLostCond,
     TargetMotionEvent,
@@ -305,11 +307,39 @@ class _Checker:
                     self.camera("target_seen", (*at, "target_seen"))
                 elif isinstance(cond, TargetLostCond):
                     self.camera("target_lost", (*at, "target_lost"))
+        if task.timeout is not None:
+            for j, cond in enumerate(task.until):
+                self.reachable(cond, task.timeout, (*path, "until", j))
         for j, event in enumerate(task.events):
             if isinstance(event, TeleopEvent):
                 self.teleop((*path, "events", j, "teleoperate"), event.teleoperate)
             elif isinstance(event, TargetMotionEvent):
                 self.motion((*path, "events", j, "target_motion"), event.target_motion)
+
+    def reachable(self, cond: BaseModel, timeout: float, path: Path) -> None:
+        """An ``until`` condition that needs longer than the task's timeout can never hold."""
+        period = self.p.behavior_period
+        if isinstance(cond, DurationCond):
+            need, what = cond.duration, f"a duration of {_g(cond.duration)} s"
+        else:
+            if isinstance(cond, StepsCond):
+                steps, key = cond.steps, "steps"
+            elif isinstance(cond, TargetSeenCond):
+                steps, key = cond.target_seen, "target_seen"
+            elif isinstance(cond, TargetLostCond):
+                steps, key = cond.target_lost, "target_lost"
+            elif isinstance(cond, ConvergedCond):
+                steps, key = cond.spec.window, "converged"
+            else:
+                return
+            need = steps * period
+            what = f"{steps} steps ({_g(need)} s at {_g(period)} s a step)"
+            path = (*path, key)
+        if need > timeout + 1e-9:
+            self.add(
+                path,
+                f"needs {what}, more than the task's timeout of {_g(timeout)} s: it can never hold",
+            )
 
     def teleop(self, path: Path, command: TeleopCommand) -> None:
         for dof in command.action:

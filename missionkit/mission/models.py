@@ -414,6 +414,12 @@ class ConvergedCond(StrictModel):
 
     converged: DofRef | ConvergedSpec
 
+    @property
+    def spec(self) -> ConvergedSpec:
+        """The full form (the string form takes the defaults)."""
+        c = self.converged
+        return c if isinstance(c, ConvergedSpec) else ConvergedSpec(dof=c)
+
 
 class TargetSeenCond(StrictModel):
     """Holds once the camera has seen the target for this many consecutive steps."""
