@@ -90,7 +90,10 @@ def print_plain(line: str, console: Console = out) -> None:
 @app.command()
 def validate(
     files: Annotated[
-        list[str], typer.Argument(metavar="FILE", help="Mission files, or vehicle profile files.")
+        list[str],
+        typer.Argument(
+            metavar="FILE", help="Mission or vehicle profile files, or directories of them."
+        ),
     ],
     output_format: Annotated[
         Format, typer.Option("--format", help="text (one line per problem) or json.")
@@ -103,7 +106,7 @@ def validate(
 
     plugins = _plugin_specs()
     results: list[dict[str, Any]] = []
-    for file in files:
+    for file in _expand_dirs(files):
         kind = "profile" if is_profile_file(file) else "mission"
         try:
             if kind == "profile":
@@ -140,6 +143,17 @@ def validate(
         print_plain(json.dumps(results, indent=2))
     if not all(r["valid"] for r in results):
         raise typer.Exit(EXIT_INVALID)
+
+
+def _expand_dirs(files: list[str]) -> list[str]:
+    """Each directory replaced by its ``.yaml``/``.yml`` files, sorted (not recursively: a
+    run directory's resolved ``mission.yaml`` is not the user's), others as given."""
+    out: list[str] = []
+    for file in files:
+        path = Path(file)
+        found = sorted(p for p in path.glob("*") if p.suffix in (".yaml", ".yml") and p.is_file())
+        out += [str(p) for p in found] if path.is_dir() and found else [file]
+    return out
 
 
 def _count(n: int, noun: str) -> str:

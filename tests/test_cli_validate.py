@@ -174,12 +174,27 @@ def test_a_profile_is_not_a_mission_to_run() -> None:
     assert out.startswith(f"{PROFILES[0]}:1:1: <root>: this is a vehicle profile, not a mission")
 
 
-def test_missing_file_and_directory() -> None:
-    code, out, _ = run("validate", "does/not/exist.yaml", str(ROOT / "missions"))
+def test_missing_file_and_directory(tmp_path: Path) -> None:
+    code, out, _ = run("validate", "does/not/exist.yaml", str(tmp_path))
     assert code == 2
     assert out.splitlines() == [
         "does/not/exist.yaml:1:1: <root>: no such file",
-        f"{ROOT / 'missions'}:1:1: <root>: is a directory, not a mission file",
+        f"{tmp_path}:1:1: <root>: is a directory, not a mission file",
+    ]
+
+
+def test_a_directory_stands_for_its_yaml_files(tmp_path: Path) -> None:
+    (tmp_path / "sub").mkdir()
+    (tmp_path / "sub" / "deeper.yaml").write_text("name: [\n")  # not looked at
+    (tmp_path / "notes.txt").write_text("name: [\n")  # nor is this
+    (tmp_path / "b.yml").write_text(SHIPPED[0].read_text(encoding="utf-8"))
+    (tmp_path / "a.yaml").write_text(PROFILES[0].read_text(encoding="utf-8"))
+    code, out, _ = run("validate", str(tmp_path), str(SHIPPED[1]))
+    assert code == 0, out
+    assert [line.split(": ", 1)[0] for line in out.splitlines()] == [
+        f"✓ {tmp_path / 'a.yaml'}",
+        f"✓ {tmp_path / 'b.yml'}",
+        f"✓ {SHIPPED[1]}",
     ]
 
 
