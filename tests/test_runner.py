@@ -14,10 +14,14 @@ from typing import Any
 import numpy as np
 import pytest
 import torch
+import yaml
 from conftest import BASE_MISSION
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 
 from missionkit import runner as runner_module
 from missionkit.learning import SONQL
+from missionkit.mission.errors import MissionInvalid
 from missionkit.mission.loader import load_mission
 from missionkit.runner import (
     EXIT_CODES,
@@ -387,3 +391,41 @@ def test_a_crashed_run_does_not_claim_success(
     assert s["outcome"] == outcome
     assert s["steps"] == 3
     assert len(read_telemetry(tmp_path / "run" / "telemetry.csv")["t"]) == 3
+
+
+# --------------------------------------------------------------------------- valid means runnable
+
+
+def _numeric_leaves(node: Any, path: tuple[str, ...] = ()) -> list[str]:
+    if isinstance(node, dict):
+        return [p for k, v in node.items() for p in _numeric_leaves(v, (*path, str(k)))]
+    if isinstance(node, list):
+        return [p for i, v in enumerate(node) for p in _numeric_leaves(v, (*path, str(i)))]
+    is_number = isinstance(node, int | float) and not isinstance(node, bool)
+    return [".".join(path)] if is_number else []
+
+
+_SHIPPED = sorted((Path(__file__).resolve().parent.parent / "missions").glob("*.yaml"))
+_LEAVES = [
+    (m, leaf)
+    for m in _SHIPPED
+    for leaf in _numeric_leaves(yaml.safe_load(m.read_text(encoding="utf-8")))
+]
+_EDGES = ["0", "1e-9", "-1", "0.5", "1", "2", "3", "100", "1e6"]
+
+
+@settings(max_examples=80, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(st.lists(st.tuples(st.sampled_from(_LEAVES), st.sampled_from(_EDGES)), max_size=3))
+def test_a_mission_that_validates_runs(edits: list[tuple[tuple[Path, str], str]]) -> None:
+    """Edge values anywhere in the shipped missions: refused by validation, or run (20 s of
+    it) without an exception: no valid mission ends in a traceback."""
+    if not edits:
+        return
+    mission = edits[0][0][0]
+    overrides = [f"{leaf}={value}" for (m, leaf), value in edits if m == mission]
+    try:
+        loaded = load_mission(mission, overrides)
+    except MissionInvalid:
+        return
+    result = MissionRun(loaded, RunOptions(max_sim_time=20.0)).run()  # "interrupted" at 20 s
+    assert result.summary["steps"] >= 1 and result.summary["tasks"]
