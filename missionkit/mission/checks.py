@@ -220,8 +220,16 @@ class _Checker:
             )
         if isinstance(spec, RecoveryBehavior) and spec.heave_amplitude > 0:
             self.controlled("z", (*path, "heave_amplitude"))
-        if isinstance(spec, RepulsionBehavior) and spec.vertical:
-            self.controlled("z", (*path, "vertical"))
+        if isinstance(spec, RepulsionBehavior):
+            if spec.vertical:
+                self.controlled("z", (*path, "vertical"))
+            if spec.safety_distance >= spec.influence_distance:
+                self.add(
+                    (*path, "safety_distance"),
+                    f"must be less than influence_distance ({_g(spec.safety_distance)} >= "
+                    f"{_g(spec.influence_distance)}): the activation rises from 0 at the one "
+                    "to 1 at the other",
+                )
         if isinstance(spec, SonqlBehavior):
             for dof, learned in spec.dofs.items():
                 self.controlled(dof, (*path, "dofs", dof))
@@ -229,7 +237,10 @@ class _Checker:
 
     def sonql_dof(self, path: Path, spec: SonqlDof) -> None:
         for k, name in enumerate(spec.state):
-            self.variable(name, (*path, "state", k))
+            if name in spec.state[:k]:
+                self.add((*path, "state", k), f"'{name}' is already in the state")
+            else:
+                self.variable(name, (*path, "state", k))
         lo, hi = spec.action.range
         if lo >= hi:
             self.add(
@@ -426,6 +437,13 @@ class _Checker:
                 ("world", "vehicle", "position"), "the vehicle start", world.vehicle.position, hull
             )
         self.inside(("world", "target", "position"), "the target start", world.target.position)
+        apart = math.dist(world.vehicle.position, world.target.position)
+        if apart <= hull < min(room) / 2:  # (a tank too small is the one problem)
+            self.add(
+                ("world", "target", "position"),
+                f"the target starts inside the vehicle's hull ({_g(apart)} m from its center, "
+                f"its radius {_g(hull)} m)",
+            )
         self.motion(("world", "target", "motion"), world.target.motion)
         depth = world.tank.depth
         if world.hold_depth is not None:
