@@ -85,6 +85,9 @@ def priority_problems(priority: Sequence[str], behaviors: Collection[str]) -> li
     return problems
 
 
+#: The camera's normalized image coordinates, each in [-1, 1].
+_IMAGE_VARIABLES = ("f_x", "f_y", "f_z")
+
 #: Built-in behaviors that read the vehicle's pose (the walls' distance, a goal's bearing).
 _STEERS_BY_POSITION = (
     RepulsionBehavior,
@@ -260,8 +263,15 @@ class _Checker:
             at: Path = (*path, "reward", "regions", r)
             if isinstance(region, IntervalRegion):
                 self.variable(region.variable, (*at, "variable"))
-                if region.interval[0] >= region.interval[1]:
+                lo, hi = region.interval
+                if lo >= hi:
                     self.add((*at, "interval"), f"must have lo < hi (got {_vec(region.interval)})")
+                elif region.variable in _IMAGE_VARIABLES and (hi < -1 or lo > 1):
+                    self.add(
+                        (*at, "interval"),
+                        f"never matches: {region.variable} lies in [-1, 1] (got "
+                        f"{_vec(region.interval)})",
+                    )
             elif isinstance(region, CircleRegion):
                 for k, name in enumerate(region.variables):
                     self.variable(name, (*at, "variables", k))

@@ -1,0 +1,31 @@
+# a reward region outside the image: f_y is never below -1
+# expect: 20:41: behaviors.target_following.dofs.yaw.reward.regions.1.interval: never matches: f_y lies in [-1, 1] (got [-3, -1.5])
+name: m
+vehicle: uris
+world:
+  tank: {shape: cylinder, diameter: 4.5, depth: 1.2}
+  hold_depth: 0.6
+  vehicle: {position: [-1.2, 0.0, 0.6]}
+  target: {position: [0.4, 0.0, 0.6]}
+behaviors:
+  wall_avoidance: {type: repulsion}
+  target_following:
+    type: sonql
+    dofs:
+      yaw:
+        state: [f_y, df_y]
+        reward:
+          regions:
+            - {variable: f_y, interval: [-0.2, 0.2], reward: 1}
+            - {variable: f_y, interval: [-3.0, -1.5], reward: -1}
+        sonql:
+          alpha: 0.1
+          gamma: 0.9
+          epsilon: 0.3
+  target_recovery: {type: recovery, complement_of: target_following}
+priority: [wall_avoidance, target_following, target_recovery]
+tasks:
+  - name: learn_yaw
+    learn: [target_following.yaw]
+    until: [{converged: target_following.yaw}]
+    timeout: 150
