@@ -331,7 +331,21 @@ class _Checker:
         if task.timeout is not None:
             for j, cond in enumerate(task.until):
                 self.reachable(cond, task.timeout, (*path, "until", j))
+        ends = [c.duration for c in task.until if isinstance(c, DurationCond)]
+        if task.timeout is not None:
+            ends.append(task.timeout)
         for j, event in enumerate(task.events):
+            at_s, where = (
+                (event.teleoperate.at, (*path, "events", j, "teleoperate", "at"))
+                if isinstance(event, TeleopEvent)
+                else (event.at, (*path, "events", j, "at"))
+            )
+            if ends and at_s > min(ends) + 1e-9:
+                self.add(
+                    where,
+                    f"at {_g(at_s)} s the task has ended (at {_g(min(ends))} s at the latest): "
+                    "the event never happens",
+                )
             if isinstance(event, TeleopEvent):
                 self.teleop((*path, "events", j, "teleoperate"), event.teleoperate)
             elif isinstance(event, TargetMotionEvent):
