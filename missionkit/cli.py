@@ -325,6 +325,34 @@ def run(
     raise typer.Exit(result.exit_code)
 
 
+@app.command()
+def show(
+    run_dir: Annotated[
+        Path, typer.Argument(metavar="DIR", help="A run directory (or its summary.json).")
+    ],
+) -> None:
+    """Show an earlier run's summary, as `run` does at its end (exit 2 if there is none)."""
+    path = run_dir if run_dir.suffix == ".json" else run_dir / "summary.json"
+    try:
+        summary = json.loads(path.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        print_plain(f"{run_dir}: no summary.json: not a run directory", err)
+        raise typer.Exit(EXIT_INVALID) from None
+    except (OSError, UnicodeDecodeError, ValueError) as e:
+        reason = e.strerror if isinstance(e, OSError) else "not JSON"
+        print_plain(f"{path}: cannot read: {reason or e}", err)
+        raise typer.Exit(EXIT_INVALID) from None
+    from missionkit.display import summary_table
+
+    try:
+        table = summary_table(summary)
+    except (AttributeError, KeyError, TypeError, ValueError):
+        print_plain(f"{path}: not a summary written by missionkit run", err)
+        raise typer.Exit(EXIT_INVALID) from None
+    out.print(table)
+    out.print(f"run directory: {escape(str(path.parent))}")
+
+
 def _run_with_signals(mission_run: Any, quiet: bool) -> Any:
     """Run with SIGINT/SIGTERM ending the run cleanly (outcome ``interrupted``, exit 130)."""
     import signal

@@ -223,6 +223,33 @@ def test_without_quiet_the_summary_is_shown(write_mission: Any, tmp_path: Path) 
     assert f"run directory: {out}" in output
 
 
+def test_show_prints_an_earlier_runs_summary_as_run_did(write_mission: Any, tmp_path: Path) -> None:
+    out = tmp_path / "run"
+    code, output = invoke("run", write_mission(), "--out", out)
+    assert code == 0, output
+    at_end = output[output.index("tiny  seed") :]  # after the task log
+    for target in (out, out / "summary.json"):
+        code, shown = invoke("show", target)
+        assert code == 0, shown
+        assert shown == at_end
+
+
+@pytest.mark.parametrize(
+    ("content", "message"),
+    [
+        (None, "no summary.json: not a run directory"),
+        ("{not json", "cannot read: not JSON"),
+        ('{"tasks": 3}', "not a summary written by missionkit run"),
+    ],
+)
+def test_show_of_something_else_exits_2(tmp_path: Path, content: str | None, message: str) -> None:
+    if content is not None:
+        (tmp_path / "summary.json").write_text(content)
+    code, output = invoke("show", tmp_path)
+    assert code == 2
+    assert message in output
+
+
 def test_the_summary_table_says_how_long_each_dof_learned_and_adapted() -> None:
     from rich.console import Console
 
