@@ -156,7 +156,6 @@ class VehicleProfile(StrictModel):
         """Cross-field checks, each at its own path (run by the loader)."""
         out: list[Problem] = []
         seen: set[str] = set()
-        seen_actuated: set[str] = set()
         for i, d in enumerate(self.dofs):
             if d in seen:
                 out.append(Problem(("dofs", i), f"DOF '{d}' is listed twice"))
@@ -175,9 +174,8 @@ class VehicleProfile(StrictModel):
         columns = [t.generalized_force() for t in self.thrusters]
         base_rank = _rank(columns)
         for i, d in enumerate(self.dofs):
-            if d in seen_actuated:
-                continue
-            seen_actuated.add(d)
+            if d in self.dofs[:i]:
+                continue  # listed twice: reported above
             pure = tuple(1.0 if k == d else 0.0 for k in DOFS)
             if _rank([*columns, pure]) > base_rank:
                 out.append(
