@@ -431,7 +431,7 @@ class MissionRun:
     def run(self, on_step: Callable[[MissionRun], None] | None = None) -> RunResult:
         out = self.options.out
         if out is not None:
-            self.dir = RunDirectory.create(out, self.columns, self.loaded.text)
+            self.dir = RunDirectory.create(out, self.columns, self.loaded.run_files(self.seed))
         self.wall_start = time.perf_counter()
         outcome = "success"
         try:

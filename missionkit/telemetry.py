@@ -78,9 +78,12 @@ class RunDirectory:
         self._events: IO[str] = open(root / "events.jsonl", "w", encoding="utf-8")  # noqa: SIM115
 
     @classmethod
-    def create(cls, root: Path, columns: Sequence[str], mission_text: str) -> RunDirectory:
+    def create(cls, root: Path, columns: Sequence[str], inputs: Mapping[str, str]) -> RunDirectory:
+        """A new run directory (never an existing one), with its input files (name -> text:
+        the resolved ``mission.yaml``, the mission's own profile file)."""
         root.mkdir(parents=True, exist_ok=False)
-        write_atomic(root / "mission.yaml", mission_text)
+        for name, text in inputs.items():
+            write_atomic(root / name, text)
         return cls(root, columns)
 
     @property

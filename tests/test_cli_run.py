@@ -176,7 +176,7 @@ def test_run_directory_mission_is_the_resolved_mission(finished: dict[str, Any])
     saved = finished["dir"] / "mission.yaml"
     code, output = invoke("validate", saved)
     assert code == 0, output
-    resolved = load_mission(finished["path"], OVERRIDES)
+    resolved = load_mission(finished["path"], [*OVERRIDES, "seed=3"])  # the run's --seed
     again = load_mission(saved)
     assert again.mission == resolved.mission
     assert again.data == resolved.data
@@ -590,6 +590,26 @@ def test_same_seed_twice_gives_the_same_run_directory(write_mission: Any, tmp_pa
         k: v for k, v in sb.items() if k not in wall
     }
     assert summary(c)["seed"] == 5
+
+
+def test_a_run_directory_runs_again_with_its_seed_and_the_mission_s_own_profile(
+    write_mission: Any, tmp_path: Path
+) -> None:
+    profile = tmp_path / "vehicles" / "mine.yaml"
+    profile.parent.mkdir()
+    text = (ROOT / "missionkit" / "profiles" / "uris.yaml").read_text(encoding="utf-8")
+    profile.write_text(text.replace("name: uris", "name: mine"), encoding="utf-8")
+    first, again = tmp_path / "first", tmp_path / "again"
+    mission = write_mission(vehicle="vehicles/mine.yaml")
+    code, output = invoke("run", mission, "--seed", "7", "--out", first, "--quiet")
+    assert code == 0, output
+    assert (first / "vehicle.yaml").read_text(encoding="utf-8") == profile.read_text("utf-8")
+    profile.unlink()  # the run directory alone is enough to run it again
+    code, output = invoke("run", first / "mission.yaml", "--out", again, "--quiet")
+    assert code == 0, output
+    assert summary(again)["seed"] == summary(first)["seed"] == 7  # the run's, not the file's
+    for name in ("telemetry.csv", "events.jsonl", "mission.yaml", "vehicle.yaml"):
+        assert (again / name).read_bytes() == (first / name).read_bytes(), name
 
 
 def test_the_live_view_renders_in_the_loop_thread_while_the_run_goes(write_mission: Any) -> None:

@@ -56,7 +56,7 @@ def test_cell_text_is_repr_of_round() -> None:
 
 def test_csv_lines_are_what_csv_writer_writes(tmp_path: Path) -> None:
     columns = [f"c{i}" for i in range(8)]
-    run = RunDirectory.create(tmp_path / "run", columns, "mission")
+    run = RunDirectory.create(tmp_path / "run", columns, {"mission.yaml": "mission"})
     expected = io.StringIO()
     writer = csv.writer(expected)
     writer.writerow(columns)

@@ -39,6 +39,9 @@ M = TypeVar("M", bound=BaseModel)
 #: The file name diagnostics about ``--set`` options carry.
 OVERRIDE_FILE = "--set"
 
+#: The name under which a run directory keeps the mission's own vehicle profile file.
+RUN_PROFILE_FILE = "vehicle.yaml"
+
 #: Top-level keys only one of the two kinds of file has (``name``/``description``: both).
 MISSION_ONLY_KEYS = frozenset(Mission.model_fields) - frozenset(VehicleProfile.model_fields)
 PROFILE_ONLY_KEYS = frozenset(VehicleProfile.model_fields) - frozenset(Mission.model_fields)
@@ -55,6 +58,22 @@ class LoadedMission:
     text: str
     #: The resolved data, as parsed (no defaults filled in).
     data: dict[str, Any]
+    #: The text of the vehicle profile file, if the mission names one (None: built-in).
+    profile_text: str | None = None
+
+    def run_files(self, seed: int) -> dict[str, str]:
+        """The files a run directory keeps of its input, name -> text: ``mission.yaml`` with
+        the run's ``seed``, and the mission's own profile file as ``vehicle.yaml`` (which the
+        resolved mission then names), so that ``missionkit run RUN/mission.yaml`` runs the
+        same run again."""
+        changes: dict[str, Any] = {"seed": seed}
+        if self.profile_text is not None:
+            changes["vehicle"] = RUN_PROFILE_FILE
+        data = {**self.data, **changes}
+        files = {"mission.yaml": self.text if data == self.data else _yaml_text(data)}
+        if self.profile_text is not None:
+            files[RUN_PROFILE_FILE] = self.profile_text
+        return files
 
 
 # --------------------------------------------------------------------------- public API
@@ -73,7 +92,7 @@ def load_mission(
     """
     file = str(path)
     fs_path = FsPath(path)
-    data, source, diagnostics = _parsed(path, overrides)
+    _, data, source, diagnostics = _parsed(path, overrides)
     if is_profile_data(data):
         raise MissionInvalid(
             [
@@ -90,9 +109,11 @@ def load_mission(
     mission, errors = validate_data(mission_model(extra_behaviors), data, source)
     diagnostics += errors
     profile: VehicleProfile | None = None
+    profile_text: str | None = None
     vehicle = data.get("vehicle")
     if isinstance(vehicle, str) and vehicle and not any(d.path == "vehicle" for d in errors):
-        profile, profile_errors = _load_profile(vehicle, fs_path.parent, source.at(("vehicle",)))
+        at = source.at(("vehicle",))
+        profile, profile_errors, profile_text = _load_profile(vehicle, fs_path.parent, at)
         diagnostics += profile_errors
     if mission is not None and profile is not None:
         diagnostics += [_at(source, p) for p in cross_check(mission, profile)]
@@ -101,8 +122,8 @@ def load_mission(
     if diagnostics:
         raise MissionInvalid(_ordered(diagnostics, file))
     assert mission is not None and profile is not None
-    text = yaml.safe_dump(data, sort_keys=False, allow_unicode=True, width=100)
-    return LoadedMission(mission, profile, fs_path, text, data)
+    text = _yaml_text(data)
+    return LoadedMission(mission, profile, fs_path, text, data, profile_text)
 
 
 def load_profile(ref: str, base_dir: FsPath, *, at: Mark | None = None) -> VehicleProfile:
@@ -113,7 +134,7 @@ def load_profile(ref: str, base_dir: FsPath, *, at: Mark | None = None) -> Vehic
     itself (unknown name, missing file, a broken built-in) at ``at`` (the mission's
     ``vehicle`` value). Raises :class:`MissionInvalid`.
     """
-    profile, diagnostics = _load_profile(ref, base_dir, at or Mark(ref, 1, 1))
+    profile, diagnostics, _ = _load_profile(ref, base_dir, at or Mark(ref, 1, 1))
     if diagnostics or profile is None:
         raise MissionInvalid(diagnostics)
     return profile
@@ -124,11 +145,7 @@ def load_profile_file(path: str | FsPath, overrides: Sequence[str] = ()) -> Vehi
 
     Raises :class:`MissionInvalid` with every problem found.
     """
-    data, source, diagnostics = _parsed(path, overrides)
-    profile, errors = validate_data(VehicleProfile, data, source)
-    diagnostics += errors
-    if profile is not None:
-        diagnostics += [_at(source, p) for p in profile.problems()]
+    profile, diagnostics, _ = _profile_file(path, overrides)
     if diagnostics or profile is None:
         raise MissionInvalid(_ordered(diagnostics, str(path)))
     return profile
@@ -218,23 +235,31 @@ def _ordered(diagnostics: Iterable[Diagnostic], main_file: str) -> list[Diagnost
     return sorted(unique, key=lambda d: (rank.get(d.file, 2), d.file, d.line, d.col))
 
 
+def _yaml_text(data: Mapping[str, Any]) -> str:
+    """A resolved mission as the run directory keeps it (keys in the file's order)."""
+    return str(yaml.safe_dump(dict(data), sort_keys=False, allow_unicode=True, width=100))
+
+
 def _parsed(
     path: str | FsPath, overrides: Sequence[str]
-) -> tuple[dict[str, Any], SourceMap, list[Diagnostic]]:
-    """The data and marks of the file, with the overrides applied, and their problems."""
-    _, data, source = parse_file(FsPath(path), str(path))
+) -> tuple[str, dict[str, Any], SourceMap, list[Diagnostic]]:
+    """The text, data and marks of the file, with the overrides applied, and their problems."""
+    text, data, source = parse_file(FsPath(path), str(path))
     diagnostics: list[Diagnostic] = []
-    for text in overrides:
+    for option in overrides:
         try:
-            diagnostics += _apply_override(data, source, _parse_override(text))
+            diagnostics += _apply_override(data, source, _parse_override(option))
         except MissionInvalid as e:
             diagnostics += e.diagnostics
-    return data, source, diagnostics
+    return text, data, source, diagnostics
 
 
 def _load_profile(
     ref: str, base_dir: FsPath, at: Mark
-) -> tuple[VehicleProfile | None, list[Diagnostic]]:
+) -> tuple[VehicleProfile | None, list[Diagnostic], str | None]:
+    """The profile ``ref`` names, the problems, and the text of a profile file (None for a
+    built-in)."""
+
     def here(message: str) -> list[Diagnostic]:
         return [Diagnostic(at.file, at.line, at.col, "vehicle", message)]
 
@@ -244,9 +269,9 @@ def _load_profile(
     if ref in BUILTIN_PROFILES:
         builtin = builtin_profile_path(ref)
         if not builtin.is_file():
-            return None, here(f"built-in profile '{ref}' is missing from this installation")
-        profile, diagnostics = _profile_file(builtin, str(builtin))
-        return profile, [broken(d) for d in diagnostics]
+            return None, here(f"built-in profile '{ref}' is missing from this installation"), None
+        profile, diagnostics, _ = _profile_file(builtin)
+        return profile, [broken(d) for d in diagnostics], None
     fs_path = base_dir / ref
     try:
         exists = fs_path.exists()
@@ -254,24 +279,29 @@ def _load_profile(
         exists = False
     if not exists:
         if FsPath(ref).suffix or "/" in ref or "\\" in ref:
-            return None, here(f"profile file not found: {fs_path}")
+            return None, here(f"profile file not found: {fs_path}"), None
         names = ", ".join(BUILTIN_PROFILES)
-        return None, here(
+        unknown = (
             f"unknown vehicle '{ref}'{did_you_mean(ref, BUILTIN_PROFILES)}: the built-in "
             f"profiles are {names}; a profile file is named by its path"
         )
-    return _profile_file(fs_path, str(fs_path))
+        return None, here(unknown), None
+    return _profile_file(fs_path)
 
 
-def _profile_file(fs_path: FsPath, file: str) -> tuple[VehicleProfile | None, list[Diagnostic]]:
+def _profile_file(
+    path: str | FsPath, overrides: Sequence[str] = ()
+) -> tuple[VehicleProfile | None, list[Diagnostic], str | None]:
+    """The profile in the file at ``path``, its problems, and the file's text."""
     try:
-        _, data, source = parse_file(fs_path, file)
+        text, data, source, diagnostics = _parsed(path, overrides)
     except MissionInvalid as e:
-        return None, e.diagnostics
-    profile, diagnostics = validate_data(VehicleProfile, data, source)
+        return None, e.diagnostics, None
+    profile, errors = validate_data(VehicleProfile, data, source)
+    diagnostics += errors
     if profile is not None:
-        diagnostics = [_at(source, p) for p in profile.problems()]
-    return profile, diagnostics
+        diagnostics += [_at(source, p) for p in profile.problems()]
+    return profile, diagnostics, text
 
 
 # --------------------------------------------------------------------------- overrides
