@@ -14,12 +14,12 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Literal
 
-from missionkit.behaviors.learned import DofMode
 from missionkit.mission.models import (
     CollisionCond,
     Condition,
     ConvergedCond,
     ConvergedSpec,
+    DofMode,
     DurationCond,
     Mission,
     StepsCond,
@@ -103,14 +103,8 @@ class ActiveTask:
         wanted = set(order)
         #: Active behaviors, highest priority first (the HHCN tree of this task).
         self.priority: list[str] = [b for b in mission.priority if b in wanted]
-        lists: tuple[tuple[DofMode, list[str]], ...] = (
-            ("learning", task.learn),
-            ("adapting", task.adapt),
-            ("idle", task.idle),
-        )
-        listed = {ref: mode for mode, refs in lists for ref in refs}
         self.modes: dict[str, DofMode] = {
-            f"{name}.{dof}": listed.get(f"{name}.{dof}", "greedy")
+            f"{name}.{dof}": task.dof_mode(f"{name}.{dof}")
             for name, spec in mission.behaviors.items()
             for dof in getattr(spec, "dofs", {}) or {}
         }

@@ -76,11 +76,8 @@ def _dof_lines(
             f" {s.database.size} (density {_num(s.database.density)}) ·"
             f" α={_num(s.alpha)} γ={_num(s.gamma)} ε={_num(s.epsilon)}"
         )
-        ref = f"{name}.{dof}"
-        if task is not None and ref in task.learn:
-            line += " · learning"
-        elif task is not None and ref in task.idle:
-            line += " · idle"
+        if task is not None:
+            line += f" · {task.dof_mode(f'{name}.{dof}')}"
         if dof not in profile.dofs:
             line += f" · not controlled by {profile.name}"
         out.append(line)

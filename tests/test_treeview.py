@@ -78,6 +78,12 @@ def test_task_tree_and_unknown_task(uris: LoadedMission) -> None:
     assert "task learn_yaw" in text
     assert re.search(r"yaw: state .* · learning", text)
     assert re.search(r"x: state .* · idle", text)
+    text = render(uris, "learn_x")  # yaw, learned, acts greedily
+    assert re.search(r"yaw: state .* · greedy", text)
+    assert re.search(r"x: state .* · learning", text)
+    text = render(uris, "follow_circle")
+    assert len(re.findall(r"(x|yaw): state .* · adapting", text)) == 2
+    assert "·" in render(uris) and "learning" not in render(uris)  # no task: no modes
     with pytest.raises(ValueError, match="no task 'learn_yw' \\(did you mean 'learn_yaw'\\?\\)"):
         render(uris, "learn_yw")
     with pytest.raises(ValueError, match="did you mean"):

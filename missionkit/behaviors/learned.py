@@ -24,7 +24,7 @@ from __future__ import annotations
 import math
 import os
 from collections.abc import Callable, Mapping
-from typing import TYPE_CHECKING, Literal
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -37,6 +37,7 @@ from missionkit.behaviors.base import (
 )
 from missionkit.coordination import Response
 from missionkit.mission import models
+from missionkit.mission.models import DofMode
 from missionkit.mission.profile import VehicleProfile
 
 if TYPE_CHECKING:
@@ -47,7 +48,6 @@ __all__ = ["MODES", "REWARD_WINDOW", "DofMode", "LearnedBehavior", "LearnedDof",
 #: What a learned DOF does in a task: learn from epsilon-greedy actions (``learning``), keep
 #: learning from its greedy actions (``adapting``), act greedily from frozen weights
 #: (``greedy``), or output nothing (``idle``).
-DofMode = Literal["learning", "adapting", "greedy", "idle"]
 MODES: tuple[DofMode, ...] = ("learning", "adapting", "greedy", "idle")
 #: The modes in which a DOF observes its samples and sweeps its database.
 LEARNING_MODES: frozenset[DofMode] = frozenset({"learning", "adapting"})

@@ -378,6 +378,10 @@ class Coordinator(StrictModel):
 
 DofRef = Annotated[str, Field(pattern=r"^[A-Za-z_][A-Za-z0-9_]*\.(x|y|z|yaw)$")]
 
+#: What a learned DOF does in a task: learn (epsilon-greedy), adapt (learn from its greedy
+#: actions), act greedily from its weights, or output nothing.
+DofMode = Literal["learning", "adapting", "greedy", "idle"]
+
 
 class DurationCond(StrictModel):
     """Holds once the task has run this long (s)."""
@@ -546,6 +550,14 @@ class Task(StrictModel):
         [CollisionCond(collision=True)],
         description="The task (and the mission) aborts when any of these holds.",
     )
+
+    def dof_mode(self, ref: str) -> DofMode:
+        """What the sonql DOF ``behavior.dof`` does in this task (greedy unless listed)."""
+        if ref in self.learn:
+            return "learning"
+        if ref in self.adapt:
+            return "adapting"
+        return "idle" if ref in self.idle else "greedy"
 
 
 # --------------------------------------------------------------------------- mission
