@@ -100,7 +100,11 @@ tasks:
     learn: [tracking.y]
     idle: [tracking.x, tracking.z]
     until: [{converged: {dof: tracking.y, window: 40}}]
-    timeout: 560                 # 700 iterations at 0.8 s
+    # 1500 iterations at 0.8 s (assumption; the papers' 350 iterations are measured, not what
+    # ends the task). With 560 s (700 iterations) 7 of seeds 0-3071 timed out here: a Y that
+    # had not learned in the first minutes let the vehicle spiral out to the wall (X idle,
+    # nothing holds the range) and learned there only after 520-630 iterations
+    timeout: 1200
   - name: learn_z
     learn: [tracking.z]
     adapt: [tracking.y]          # Y, learned, goes on learning from its greedy actions (as in
@@ -119,7 +123,7 @@ tasks:
           speed: 0.05
           loop: true
     until: [{converged: {dof: tracking.z, window: 40}}]
-    timeout: 560
+    timeout: 1200                # as learn_y
   - name: learn_x
     learn: [tracking.x]
     events:                      # the target comes and goes along the line to the vehicle,
@@ -130,7 +134,7 @@ tasks:
           retreat: 4.0           # 63 held-out seeds, against 51 with 4 m)
           speed: 0.1
     until: [{converged: {dof: tracking.x, window: 40}}]
-    timeout: 560
+    timeout: 1200                # as learn_y (with 560 s, 4 of seeds 0-3071 timed out here)
   - name: follow
     adapt: [tracking.x, tracking.y, tracking.z]   # learning goes on, greedy (as URIS)
     events:                      # ODIN holds its yaw: it follows behind the target along
