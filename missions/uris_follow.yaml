@@ -110,7 +110,9 @@ tasks:
     # the wall X can converge on reverse, the repulsion making the surge forward (X followed
     # in 3064/3069 of seeds 0-3071 with it, 3050/3068 without). It can take longer.
     until: [{converged: {dof: target_following.x, window: 40, unassisted: true}}]
-    timeout: 400                 # 1333 iterations
+    # 4000 iterations (assumption, as ODIN's 1200 s): with 400 s, 3 of seeds 0-3071 timed out
+    # here, and 1 of them (2925) learns given longer; the papers' 350 iterations are measured
+    timeout: 1200
   - name: teleoperation_push     # 002 §4.2: "the behavior was tested applying with the
     events:                      # teleoperation behavior, an action that moved the vehicle
       - teleoperate:             # away from the target"

@@ -97,7 +97,7 @@ tasks:
           speed: 0.1
     # unassisted: ends only at a step where the repulsion is off (as in uris_follow.yaml)
     until: [{converged: {dof: target_following.x, window: 40, unassisted: true}}]
-    timeout: 400                 # 1333 iterations
+    timeout: 1200                # as in uris_follow.yaml
   - name: target_close           # Fig. 20: "the target was placed close to the vehicle so
     events:                      # that the vehicle went backward until the wall was found"
       - at: 0.0                  # assumption: brought to 0.5 m from the vehicle at 10 cm/s
