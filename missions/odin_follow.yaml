@@ -103,7 +103,7 @@ tasks:
     # 1500 iterations at 0.8 s (assumption; the papers' 350 iterations are measured, not what
     # ends the task). With 560 s (700 iterations) 7 of seeds 0-3071 timed out here: a Y that
     # had not learned in the first minutes let the vehicle spiral out to the wall (X idle,
-    # nothing holds the range) and learned there only after 520-630 iterations
+    # nothing holds the range) and learned there only after 370-630 iterations
     timeout: 1200
   - name: learn_z
     learn: [tracking.z]
