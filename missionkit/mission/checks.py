@@ -287,6 +287,7 @@ class _Checker:
     # ----------------------------------------------------------------- tasks
 
     def task(self, path: Path, task: Task) -> None:
+        """A task's behaviors, DOF lists and conditions (then :meth:`events`)."""
         if not task.until and task.timeout is None:
             self.add(
                 (*path, "name"),
@@ -331,6 +332,10 @@ class _Checker:
         if task.timeout is not None:
             for j, cond in enumerate(task.until):
                 self.reachable(cond, task.timeout, (*path, "until", j))
+        self.events(path, task)
+
+    def events(self, path: Path, task: Task) -> None:
+        """A task's scripted events: each what it carries, and not after the task's end."""
         ends = [c.duration for c in task.until if isinstance(c, DurationCond)]
         if task.timeout is not None:
             ends.append(task.timeout)
