@@ -151,8 +151,12 @@ def _expand_dirs(files: list[str]) -> list[str]:
     out: list[str] = []
     for file in files:
         path = Path(file)
-        found = sorted(p for p in path.glob("*") if p.suffix in (".yaml", ".yml") and p.is_file())
-        out += [str(p) for p in found] if path.is_dir() and found else [file]
+        found = (
+            sorted(p for p in path.iterdir() if p.suffix in (".yaml", ".yml"))
+            if path.is_dir()
+            else []
+        )
+        out += [str(p) for p in found if p.is_file()] or [file]
     return out
 
 
