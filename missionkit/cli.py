@@ -150,12 +150,10 @@ def _expand_dirs(files: list[str]) -> list[str]:
     run directory's resolved ``mission.yaml`` is not the user's), others as given."""
     out: list[str] = []
     for file in files:
-        path = Path(file)
-        found = (
-            sorted(p for p in path.iterdir() if p.suffix in (".yaml", ".yml"))
-            if path.is_dir()
-            else []
-        )
+        try:
+            found = sorted(p for p in Path(file).iterdir() if p.suffix in (".yaml", ".yml"))
+        except OSError:  # not a directory, or unreadable: the loader says which
+            found = []
         out += [str(p) for p in found if p.is_file()] or [file]
     return out
 
