@@ -102,24 +102,29 @@ def validate(
 ) -> None:
     """Check mission files (or vehicle profile files): every problem of each, one per line
     (exit 2 if any)."""
-    from missionkit.mission.loader import is_profile_file, load_mission, load_profile_file
+    from missionkit.mission.errors import ProfileInvalid
+    from missionkit.mission.loader import load_file
+    from missionkit.mission.profile import VehicleProfile
 
     plugins = _plugin_specs()
     results: list[dict[str, Any]] = []
     for file in _expand_dirs(files):
-        kind = "profile" if is_profile_file(file) else "mission"
+        kind = "mission"
         try:
-            if kind == "profile":
-                p = load_profile_file(file, overrides or ())
+            loaded = load_file(file, overrides or (), plugins)
+            if isinstance(loaded, VehicleProfile):
+                kind = "profile"
                 what = (
-                    f"vehicle profile '{p.name}' ({_count(len(p.dofs), 'DOF')}, "
-                    f"{_count(len(p.thrusters), 'thruster')})"
+                    f"vehicle profile '{loaded.name}' ({_count(len(loaded.dofs), 'DOF')}, "
+                    f"{_count(len(loaded.thrusters), 'thruster')})"
                 )
             else:
-                m = load_mission(file, overrides or (), plugins).mission
+                m = loaded.mission
                 what = f"({_count(len(m.behaviors), 'behavior')}, {_count(len(m.tasks), 'task')})"
             diagnostics: list[Diagnostic] = []
         except MissionInvalid as e:
+            if isinstance(e, ProfileInvalid):
+                kind = "profile"
             diagnostics = e.diagnostics
         except OSError as e:  # the loader reports unreadable files; this is a last resort
             diagnostics = [Diagnostic(file, 1, 1, "", f"cannot read: {e.strerror or e}")]
@@ -320,10 +325,7 @@ def run(
         print_plain(f"{target}: the run stopped: writing its files failed: {reason}", err)
         raise typer.Exit(EXIT_CODES["failure"]) from None
     if not quiet:
-        from missionkit.display import summary_table
-
-        out.print(summary_table(result.summary))
-        out.print(f"run directory: {escape(str(target))}")
+        _print_summary(result.summary, target)
     raise typer.Exit(result.exit_code)
 
 
@@ -344,15 +346,20 @@ def show(
         reason = e.strerror if isinstance(e, OSError) else "not JSON"
         print_plain(f"{path}: cannot read: {reason or e}", err)
         raise typer.Exit(EXIT_INVALID) from None
-    from missionkit.display import summary_table
-
     try:
-        table = summary_table(summary)
+        _print_summary(summary, path.parent)
     except (AttributeError, KeyError, TypeError, ValueError):
         print_plain(f"{path}: not a summary written by missionkit run", err)
         raise typer.Exit(EXIT_INVALID) from None
+
+
+def _print_summary(summary: dict[str, Any], run_dir: Path) -> None:
+    """A run's summary table and where its files are (the table is built before printing)."""
+    from missionkit.display import summary_table
+
+    table = summary_table(summary)
     out.print(table)
-    out.print(f"run directory: {escape(str(path.parent))}")
+    out.print(f"run directory: {escape(str(run_dir))}")
 
 
 def _run_with_signals(mission_run: Any, quiet: bool) -> Any:

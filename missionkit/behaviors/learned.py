@@ -24,7 +24,7 @@ from __future__ import annotations
 import math
 import os
 from collections.abc import Callable, Mapping
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, get_args
 
 import numpy as np
 
@@ -48,7 +48,7 @@ __all__ = ["MODES", "REWARD_WINDOW", "DofMode", "LearnedBehavior", "LearnedDof",
 #: What a learned DOF does in a task: learn from epsilon-greedy actions (``learning``), keep
 #: learning from its greedy actions (``adapting``), act greedily from frozen weights
 #: (``greedy``), or output nothing (``idle``).
-MODES: tuple[DofMode, ...] = ("learning", "adapting", "greedy", "idle")
+MODES: tuple[DofMode, ...] = get_args(DofMode)
 #: The modes in which a DOF observes its samples and sweeps its database.
 LEARNING_MODES: frozenset[DofMode] = frozenset({"learning", "adapting"})
 #: Rewards the rolling mean runs over (the papers' Fig. 17/12 measure).

@@ -361,20 +361,17 @@ class _Checker:
         period = self.p.behavior_period
         if isinstance(cond, DurationCond):
             need, what = cond.duration, f"a duration of {_g(cond.duration)} s"
-        else:
-            if isinstance(cond, StepsCond):
-                steps, key = cond.steps, "steps"
-            elif isinstance(cond, TargetSeenCond):
-                steps, key = cond.target_seen, "target_seen"
-            elif isinstance(cond, TargetLostCond):
-                steps, key = cond.target_lost, "target_lost"
-            elif isinstance(cond, ConvergedCond):
-                steps, key = cond.spec.window, "converged"
-            else:
-                return
-            need = steps * period
-            what = f"{steps} steps ({_g(need)} s at {_g(period)} s a step)"
+        elif isinstance(cond, StepsCond | TargetSeenCond | TargetLostCond | ConvergedCond):
+            ((key, steps),) = cond.model_dump().items()  # the one field: a count of steps
+            if isinstance(cond, ConvergedCond):
+                steps = cond.spec.window  # a window of rewards, one a step
+            need, what = (
+                steps * period,
+                f"{steps} steps ({_g(steps * period)} s at {_g(period)} s a step)",
+            )
             path = (*path, key)
+        else:
+            return
         if need > timeout + 1e-9:
             self.add(
                 path,

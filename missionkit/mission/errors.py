@@ -74,4 +74,8 @@ class MissionInvalid(Exception):
 
     def __reduce__(self) -> tuple[type[MissionInvalid], tuple[list[Diagnostic]]]:
         # From a sweep's worker process: rebuilt from the diagnostics, not the message.
-        return (MissionInvalid, (self.diagnostics,))
+        return (type(self), (self.diagnostics,))
+
+
+class ProfileInvalid(MissionInvalid):
+    """A vehicle profile file validated on its own cannot be used."""

@@ -19,7 +19,7 @@ import types
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path as FsPath
-from typing import Annotated, Any, Literal, TypeVar, Union, get_args, get_origin
+from typing import Annotated, Any, Literal, NamedTuple, TypeVar, Union, get_args, get_origin
 
 import yaml
 from pydantic import BaseModel, Discriminator, Field, Tag, ValidationError, create_model
@@ -28,7 +28,14 @@ from pydantic_core import ErrorDetails
 
 from missionkit.mission.base import DOFS, NAME_PATTERN, Name, Path, Problem, did_you_mean
 from missionkit.mission.checks import cross_check, priority_problems
-from missionkit.mission.errors import ROOT, Diagnostic, MissionInvalid, describe, dotted
+from missionkit.mission.errors import (
+    ROOT,
+    Diagnostic,
+    MissionInvalid,
+    ProfileInvalid,
+    describe,
+    dotted,
+)
 from missionkit.mission.models import BUILTIN_BEHAVIORS, CONDITION_KEYS, Mission
 from missionkit.mission.profile import VehicleProfile
 from missionkit.mission.yamlsource import Mark, SourceMap, parse_file, parse_text
@@ -69,8 +76,7 @@ class LoadedMission:
         changes: dict[str, Any] = {"seed": seed}
         if self.profile_text is not None:
             changes["vehicle"] = RUN_PROFILE_FILE
-        data = {**self.data, **changes}
-        files = {"mission.yaml": self.text if data == self.data else _yaml_text(data)}
+        files = {"mission.yaml": _yaml_text({**self.data, **changes})}
         if self.profile_text is not None:
             files[RUN_PROFILE_FILE] = self.profile_text
         return files
@@ -90,14 +96,12 @@ def load_mission(
     validation. ``extra_behaviors``: behavior ``type`` name -> spec model from plugins.
     Raises :class:`MissionInvalid` with every problem found.
     """
-    file = str(path)
-    fs_path = FsPath(path)
-    _, data, source, diagnostics = _parsed(path, overrides)
-    if is_profile_data(data):
+    parsed = _parsed(path, overrides)
+    if is_profile_data(parsed.data):
         raise MissionInvalid(
             [
                 Diagnostic(
-                    file,
+                    str(path),
                     1,
                     1,
                     ROOT,
@@ -106,6 +110,37 @@ def load_mission(
                 )
             ]
         )
+    return _mission(path, parsed, extra_behaviors)
+
+
+def load_file(
+    path: str | FsPath,
+    overrides: Sequence[str] = (),
+    extra_behaviors: Mapping[str, type[BaseModel]] = types.MappingProxyType({}),
+) -> LoadedMission | VehicleProfile:
+    """A mission file as :func:`load_mission` loads it, or a vehicle profile file (one whose
+    top level has a profile's keys and none of a mission's), validated on its own; the
+    file is read once. Raises :class:`MissionInvalid` with every problem found
+    (:class:`ProfileInvalid` for a profile file)."""
+    parsed = _parsed(path, overrides)
+    if not is_profile_data(parsed.data):
+        return _mission(path, parsed, extra_behaviors)
+    profile, diagnostics = _profile_from(parsed)
+    if diagnostics or profile is None:
+        raise ProfileInvalid(_ordered(diagnostics, str(path)))
+    return profile
+
+
+def is_profile_data(data: Mapping[str, Any]) -> bool:
+    """A file's top level is a vehicle profile's: vehicle keys, none of a mission's own."""
+    return not MISSION_ONLY_KEYS.intersection(data) and bool(PROFILE_ONLY_KEYS.intersection(data))
+
+
+def _mission(
+    path: str | FsPath, parsed: _Parsed, extra_behaviors: Mapping[str, type[BaseModel]]
+) -> LoadedMission:
+    file, data, source = str(path), parsed.data, parsed.source
+    diagnostics = list(parsed.diagnostics)
     mission, errors = validate_data(mission_model(extra_behaviors), data, source)
     diagnostics += errors
     profile: VehicleProfile | None = None
@@ -113,7 +148,7 @@ def load_mission(
     vehicle = data.get("vehicle")
     if isinstance(vehicle, str) and vehicle and not any(d.path == "vehicle" for d in errors):
         at = source.at(("vehicle",))
-        profile, profile_errors, profile_text = _load_profile(vehicle, fs_path.parent, at)
+        profile, profile_errors, profile_text = _load_profile(vehicle, FsPath(path).parent, at)
         diagnostics += profile_errors
     if mission is not None and profile is not None:
         diagnostics += [_at(source, p) for p in cross_check(mission, profile)]
@@ -122,8 +157,7 @@ def load_mission(
     if diagnostics:
         raise MissionInvalid(_ordered(diagnostics, file))
     assert mission is not None and profile is not None
-    text = _yaml_text(data)
-    return LoadedMission(mission, profile, fs_path, text, data, profile_text)
+    return LoadedMission(mission, profile, FsPath(path), _yaml_text(data), data, profile_text)
 
 
 def load_profile(ref: str, base_dir: FsPath, *, at: Mark | None = None) -> VehicleProfile:
@@ -138,31 +172,6 @@ def load_profile(ref: str, base_dir: FsPath, *, at: Mark | None = None) -> Vehic
     if diagnostics or profile is None:
         raise MissionInvalid(diagnostics)
     return profile
-
-
-def load_profile_file(path: str | FsPath, overrides: Sequence[str] = ()) -> VehicleProfile:
-    """Load, override and validate the vehicle profile file at ``path`` on its own.
-
-    Raises :class:`MissionInvalid` with every problem found.
-    """
-    profile, diagnostics, _ = _profile_file(path, overrides)
-    if diagnostics or profile is None:
-        raise MissionInvalid(_ordered(diagnostics, str(path)))
-    return profile
-
-
-def is_profile_data(data: Mapping[str, Any]) -> bool:
-    """A file's top level is a vehicle profile's: vehicle keys, none of a mission's own."""
-    return not MISSION_ONLY_KEYS.intersection(data) and bool(PROFILE_ONLY_KEYS.intersection(data))
-
-
-def is_profile_file(path: str | FsPath) -> bool:
-    """Whether the YAML file at ``path`` parses to a vehicle profile's top level."""
-    try:
-        _, data, _ = parse_file(FsPath(path), str(path))
-    except MissionInvalid:
-        return False
-    return is_profile_data(data)
 
 
 def mission_model(extra_behaviors: Mapping[str, type[BaseModel]]) -> type[Mission]:
@@ -240,9 +249,16 @@ def _yaml_text(data: Mapping[str, Any]) -> str:
     return str(yaml.safe_dump(dict(data), sort_keys=False, allow_unicode=True, width=100))
 
 
-def _parsed(
-    path: str | FsPath, overrides: Sequence[str]
-) -> tuple[str, dict[str, Any], SourceMap, list[Diagnostic]]:
+class _Parsed(NamedTuple):
+    """A file read and parsed, the overrides applied: what validation starts from."""
+
+    text: str
+    data: dict[str, Any]
+    source: SourceMap
+    diagnostics: list[Diagnostic]  # the overrides' own problems
+
+
+def _parsed(path: str | FsPath, overrides: Sequence[str]) -> _Parsed:
     """The text, data and marks of the file, with the overrides applied, and their problems."""
     text, data, source = parse_file(FsPath(path), str(path))
     diagnostics: list[Diagnostic] = []
@@ -251,7 +267,7 @@ def _parsed(
             diagnostics += _apply_override(data, source, _parse_override(option))
         except MissionInvalid as e:
             diagnostics += e.diagnostics
-    return text, data, source, diagnostics
+    return _Parsed(text, data, source, diagnostics)
 
 
 def _load_profile(
@@ -289,19 +305,22 @@ def _load_profile(
     return _profile_file(fs_path)
 
 
-def _profile_file(
-    path: str | FsPath, overrides: Sequence[str] = ()
-) -> tuple[VehicleProfile | None, list[Diagnostic], str | None]:
+def _profile_file(path: str | FsPath) -> tuple[VehicleProfile | None, list[Diagnostic], str | None]:
     """The profile in the file at ``path``, its problems, and the file's text."""
     try:
-        text, data, source, diagnostics = _parsed(path, overrides)
+        parsed = _parsed(path, ())
     except MissionInvalid as e:
         return None, e.diagnostics, None
-    profile, errors = validate_data(VehicleProfile, data, source)
-    diagnostics += errors
+    return (*_profile_from(parsed), parsed.text)
+
+
+def _profile_from(parsed: _Parsed) -> tuple[VehicleProfile | None, list[Diagnostic]]:
+    """A parsed profile file validated, with its cross-field checks."""
+    profile, errors = validate_data(VehicleProfile, parsed.data, parsed.source)
+    diagnostics = [*parsed.diagnostics, *errors]
     if profile is not None:
-        diagnostics += [_at(source, p) for p in profile.problems()]
-    return profile, diagnostics, text
+        diagnostics += [_at(parsed.source, p) for p in profile.problems()]
+    return profile, diagnostics
 
 
 # --------------------------------------------------------------------------- overrides
