@@ -12,6 +12,7 @@ import contextlib
 import io
 import json
 import sys
+from collections.abc import Collection
 from enum import StrEnum
 from pathlib import Path
 from typing import TYPE_CHECKING, Annotated, Any
@@ -99,9 +100,12 @@ def validate(
         Format, typer.Option("--format", help="text (one line per problem) or json.")
     ] = Format.text,
     overrides: SetOption = None,
+    strict: Annotated[
+        bool, typer.Option("--strict", help="Warnings count as errors (exit 2).")
+    ] = False,
 ) -> None:
     """Check mission files (or vehicle profile files): every problem of each, one per line
-    (exit 2 if any)."""
+    (exit 2 if any error; warnings, legal but most likely not meant, are shown too)."""
     from missionkit.mission.errors import ProfileInvalid
     from missionkit.mission.loader import load_file
     from missionkit.mission.profile import VehicleProfile
@@ -110,6 +114,7 @@ def validate(
     results: list[dict[str, Any]] = []
     for file in _expand_dirs(files):
         kind = "mission"
+        warnings: list[Diagnostic] = []
         try:
             loaded = load_file(file, overrides or (), plugins)
             if isinstance(loaded, VehicleProfile):
@@ -121,6 +126,7 @@ def validate(
             else:
                 m = loaded.mission
                 what = f"({_count(len(m.behaviors), 'behavior')}, {_count(len(m.tasks), 'task')})"
+                warnings = list(loaded.warnings)
             diagnostics: list[Diagnostic] = []
         except MissionInvalid as e:
             if isinstance(e, ProfileInvalid):
@@ -132,18 +138,22 @@ def validate(
             {
                 "file": file,
                 "kind": kind,
-                "valid": not diagnostics,
+                "valid": not diagnostics and not (strict and warnings),
                 "diagnostics": [d.to_dict() for d in diagnostics],
+                "warnings": [d.to_dict() for d in warnings],
             }
         )
         if output_format is Format.json:
             continue
+        for d in diagnostics or warnings:
+            print_plain(d.format())
         if diagnostics:
-            for d in diagnostics:
-                print_plain(d.format())
             err.print(f"[red]✗[/red] {escape(file)}: {_count(len(diagnostics), 'problem')}")
+        elif strict and warnings:
+            err.print(f"[red]✗[/red] {escape(file)}: {_count(len(warnings), 'warning')} (--strict)")
         else:
-            out.print(f"[green]✓[/green] {escape(file)}: valid {escape(what)}")
+            note = f", {_count(len(warnings), 'warning')}" if warnings else ""
+            out.print(f"[green]✓[/green] {escape(file)}: valid {escape(what)}{note}")
     if output_format is Format.json:
         print_plain(json.dumps(results, indent=2))
     if not all(r["valid"] for r in results):
@@ -228,13 +238,15 @@ class TreeFormat(StrEnum):
     dot = "dot"
 
 
-def _load_or_exit(file: str, overrides: list[str] | None = None) -> Any:
+def _load_or_exit(
+    file: str, overrides: list[str] | None = None, trained: Collection[str] = ()
+) -> Any:
     """The validated mission, or its diagnostics and exit 2 (never a traceback)."""
     from missionkit.mission.loader import load_mission
 
     plugins = _plugin_specs()
     try:
-        return load_mission(file, overrides or (), plugins)
+        return load_mission(file, overrides or (), plugins, trained)
     except MissionInvalid as e:
         for d in e.diagnostics:
             print_plain(d.format())
@@ -283,7 +295,9 @@ def run(
         bool,
         typer.Option("--realtime", help="Pace by the wall clock; learn in background."),
     ] = False,
-    quiet: Annotated[bool, typer.Option("--quiet", help="No live display, no summary.")] = False,
+    quiet: Annotated[
+        bool, typer.Option("--quiet", help="No live display, no summary, no warnings.")
+    ] = False,
     overrides: SetOption = None,
     weights: Annotated[
         Path | None,
@@ -293,7 +307,12 @@ def run(
     ] = None,
 ) -> None:
     """Run a mission in the simulated tank (exit 0 success, 1 failed task, 130 interrupted)."""
-    loaded = _load_or_exit(file, overrides)
+    from missionkit.behaviors.layer import checkpoint_refs
+
+    trained = checkpoint_refs(weights) if weights is not None else ()
+    loaded = _load_or_exit(file, overrides, trained)
+    for d in () if quiet else loaded.warnings:  # it runs all the same
+        print_plain(d.format(), err)
     from missionkit.runner import EXIT_CODES, MissionRun, RunOptions, WeightsError, default_run_dir
 
     target = out_dir if out_dir is not None else default_run_dir(loaded.mission.name)

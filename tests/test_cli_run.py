@@ -225,9 +225,9 @@ def test_without_quiet_the_summary_is_shown(write_mission: Any, tmp_path: Path) 
 
 def test_show_prints_an_earlier_runs_summary_as_run_did(write_mission: Any, tmp_path: Path) -> None:
     out = tmp_path / "run"
-    code, output = invoke("run", write_mission(), "--out", out)
-    assert code == 0, output
-    at_end = output[output.index("tiny  seed") :]  # after the task log
+    result = cli.invoke(app, ["run", str(write_mission()), "--out", str(out)])
+    assert result.exit_code == 0, result.output
+    at_end = result.stdout[result.stdout.index("tiny  seed") :]  # after the task log
     for target in (out, out / "summary.json"):
         code, shown = invoke("show", target)
         assert code == 0, shown
@@ -569,6 +569,25 @@ def test_weights_of_a_converged_run_skip_its_learning(write_mission: Any, tmp_pa
     assert s2["tasks"][0]["outcome"] == "success"
     assert s2["steps"] < s1["steps"]
     assert s2["steps"] <= 60
+
+
+def test_run_shows_the_missions_warnings_unless_quiet_or_trained(
+    finished: dict[str, Any], tmp_path: Path
+) -> None:
+    # In the tiny mission's "hold" X acts greedily, and no task learns it.
+    short = ["--set", "tasks.0.until.0.duration=0.9", "--set", "tasks.1.until.0.duration=0.3"]
+    args = ["run", str(finished["path"]), *short]
+    first = cli.invoke(app, [*args, "--out", str(tmp_path / "a")])
+    assert first.exit_code == 0, first.output
+    assert "tasks.1.name: warning: 'target_following.x' acts greedily" in first.stderr
+    assert "warning" not in first.stdout
+    quiet = cli.invoke(app, [*args, "--out", str(tmp_path / "b"), "--quiet"])
+    assert (quiet.exit_code, quiet.output) == (0, "")
+    # An earlier run's checkpoint of X starts it trained: nothing to warn of.
+    weights = ["--weights", str(finished["dir"])]
+    trained = cli.invoke(app, [*args, "--out", str(tmp_path / "c"), *weights])
+    assert trained.exit_code == 0, trained.output
+    assert "warning" not in trained.output
 
 
 # --------------------------------------------------------------------------- determinism

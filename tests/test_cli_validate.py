@@ -92,9 +92,45 @@ def test_json_format() -> None:
             "col": 32,
             "path": "coordinator.k",
             "message": "must be >= 1 (got 0)",
+            "severity": "error",
         }
     ]
+    assert results[0]["warnings"] == results[1]["warnings"] == []
     assert results[2]["diagnostics"][0]["message"] == "no such file"
+
+
+WARNED = ROOT / "tests" / "warnings" / "reach.yaml"  # valid, with 2 warnings
+
+
+def test_warnings_are_shown_and_exit_0() -> None:
+    code, out, _ = run("validate", str(WARNED))
+    assert code == 0, out
+    lines = out.splitlines()
+    assert len(lines) == 3
+    assert all(line.startswith(f"{WARNED}:") and ": warning: " in line for line in lines[:2])
+    assert lines[2] == f"✓ {WARNED}: valid (3 behaviors, 1 task), 2 warnings"
+
+
+def test_strict_makes_warnings_errors() -> None:
+    code, out, err = run("validate", "--strict", str(WARNED), str(SHIPPED[0]))
+    assert code == 2
+    assert sum(": warning: " in line for line in out.splitlines()) == 2
+    assert f"✗ {WARNED}: 2 warnings (--strict)" in err
+    assert f"✓ {SHIPPED[0]}: valid" in out
+
+
+@pytest.mark.parametrize("strict", [False, True])
+def test_json_format_lists_warnings(strict: bool) -> None:
+    code, out, _ = run("validate", "--format", "json", *["--strict"] * strict, str(WARNED))
+    assert code == (2 if strict else 0)
+    (result,) = json.loads(out)
+    assert result["valid"] is not strict
+    assert result["diagnostics"] == []
+    assert [w["severity"] for w in result["warnings"]] == ["warning", "warning"]
+    assert [w["path"] for w in result["warnings"]] == [
+        "behaviors.wall_avoidance.influence_distance",
+        "tasks.0.events.0.target_motion.retreat",
+    ]
 
 
 def test_json_format_all_valid_exits_0() -> None:

@@ -30,6 +30,9 @@ MISSIONS = ROOT / "missions"
 SHIPPED = sorted(MISSIONS.glob("*.yaml"))
 MALFORMED = sorted((ROOT / "tests" / "malformed").glob("*.yaml"))
 EXPECT = re.compile(r"^# expect: (\d+):(\d+): (\S+): (.*)$")
+#: ``tests/warnings/``: valid files, each with ``# warn:`` lines in the same form.
+WARNED = sorted((ROOT / "tests" / "warnings").glob("*.yaml"))
+WARN = re.compile(r"^# warn: (\d+):(\d+): (\S+): (.*)$")
 PWNED = Path("/tmp/missionkit-pwned-5a1c")  # what tests/malformed/python_tag.yaml would create
 
 #: A small valid vehicle (a URIS-like sphere without a camera), for the user-profile tests.
@@ -87,10 +90,19 @@ tasks:
 """
 
 
-def expectations(path: Path) -> list[tuple[int, int, str, str]]:
+def expectations(path: Path, pattern: re.Pattern[str] = EXPECT) -> list[tuple[int, int, str, str]]:
     lines = path.read_text(encoding="utf-8", errors="replace").splitlines()
-    found = [m.groups() for line in lines if (m := EXPECT.match(line))]
+    found = [m.groups() for line in lines if (m := pattern.match(line))]
     return sorted((int(a), int(b), "" if c == "<root>" else c, d) for a, b, c, d in found)
+
+
+def assert_reported(got: list[Diagnostic], expected: list[tuple[int, int, str, str]]) -> None:
+    """``got`` is exactly ``expected``: (line, col, dotted path, message substring) each."""
+    shown = "\n".join(d.format() for d in got)
+    assert len(got) == len(expected), shown
+    for d, (line, col, dotted, message) in zip(got, expected, strict=True):
+        assert (d.line, d.col, d.path) == (line, col, dotted), shown
+        assert message in d.message, shown
 
 
 def problems(path: str | Path, *overrides: str) -> list[Diagnostic]:
@@ -125,14 +137,61 @@ def test_malformed_file_reports_exactly_its_expectations(path: Path) -> None:
     PWNED.unlink(missing_ok=True)
     given_as = str(path.relative_to(ROOT))
     got = problems(ROOT / given_as)
-    expected = expectations(path)
-    shown = "\n".join(d.format() for d in got)
-    assert len(got) == len(expected), shown
-    for d, (line, col, dotted, message) in zip(got, expected, strict=True):
-        assert d.file == str(ROOT / given_as)
-        assert (d.line, d.col, d.path) == (line, col, dotted), shown
-        assert message in d.message, shown
+    assert_reported(got, expectations(path))
+    assert all(d.file == str(ROOT / given_as) and d.severity == "error" for d in got)
     assert not PWNED.exists()
+
+
+# --------------------------------------------------------------------------- warnings
+
+
+@pytest.mark.parametrize("path", WARNED, ids=lambda p: p.stem)
+def test_warned_file_loads_with_exactly_its_warnings(path: Path) -> None:
+    expected = expectations(path, WARN)
+    assert expected
+    got = list(load_mission(path).warnings)
+    assert_reported(got, expected)
+    assert all(d.file == str(path) and d.severity == "warning" for d in got)
+
+
+def test_shipped_missions_have_no_warnings() -> None:
+    for path in SHIPPED:
+        assert load_mission(path).warnings == (), path
+
+
+def test_a_dof_started_from_a_checkpoint_needs_no_learning_task() -> None:
+    path = ROOT / "tests" / "warnings" / "untrained.yaml"
+    assert len(load_mission(path).warnings) == 1
+    assert load_mission(path, trained={"target_following.x"}).warnings == ()
+    assert len(load_mission(path, trained={"target_following.yaw"}).warnings) == 1
+
+
+def test_a_dof_learned_first_adapting_or_idle_draws_no_warning() -> None:
+    path = ROOT / "tests" / "warnings" / "untrained.yaml"
+    for changes in (
+        ["tasks.1.adapt=[target_following.x]"],
+        ["tasks.0.learn=[target_following.yaw, target_following.x]", "tasks.0.idle=[]"],
+        ["tasks.1.idle=[target_following.x]"],
+    ):
+        assert load_mission(path, changes).warnings == (), changes
+
+
+def test_warnings_wait_for_the_errors() -> None:
+    path = ROOT / "tests" / "warnings" / "untrained.yaml"
+    got = problems(path, "coordinator.k=0")
+    assert [d.path for d in got] == ["coordinator.k"]
+
+
+def test_a_region_partly_outside_an_earlier_one_still_matches() -> None:
+    path = ROOT / "tests" / "malformed" / "region_shadowed.yaml"
+    load_mission(
+        path,
+        ("behaviors.target_following.dofs.yaw.reward.regions.1.interval=[-0.2, 0.5]",),
+    )
+    with pytest.raises(MissionInvalid):
+        load_mission(
+            path, ("behaviors.target_following.dofs.yaw.reward.regions.1.interval=[-0.4, 0.4]",)
+        )
 
 
 def test_file_part_is_the_path_as_given(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
@@ -611,8 +670,17 @@ def test_plugin_models_must_declare_their_type() -> None:
 def test_diagnostic_format() -> None:
     d = Diagnostic("m.yaml", 3, 7, "", "the file is empty")
     assert d.format() == "m.yaml:3:7: <root>: the file is empty"
-    assert d.to_dict() == {"file": "m.yaml", "line": 3, "col": 7, "path": "", "message": d.message}
+    assert d.to_dict() == {
+        "file": "m.yaml",
+        "line": 3,
+        "col": 7,
+        "path": "",
+        "message": d.message,
+        "severity": "error",
+    }
     assert str(MissionInvalid([d])) == d.format()
+    w = Diagnostic("m.yaml", 3, 7, "tasks.0", "odd", "warning")
+    assert w.format() == "m.yaml:3:7: tasks.0: warning: odd"
 
 
 _TEXT = (MISSIONS / "uris_follow.yaml").read_text(encoding="utf-8")

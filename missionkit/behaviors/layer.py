@@ -58,6 +58,18 @@ def dependency_order(deps: Mapping[str, tuple[str, ...]]) -> tuple[str, ...]:
     return tuple(order)
 
 
+def weights_dir(path: str | os.PathLike[str]) -> Path:
+    """Where the checkpoints of a run directory (or of its ``weights/`` folder) are."""
+    p = Path(path)
+    return p / "weights" if (p / "weights").is_dir() else p
+
+
+def checkpoint_refs(path: str | os.PathLike[str]) -> set[str]:
+    """The learned DOFs (``behavior.dof``) that :meth:`BehaviorLayer.load_weights` of
+    ``path`` can start from a checkpoint."""
+    return {f.stem for f in weights_dir(path).glob("*.pt") if f.is_file()}
+
+
 class BehaviorLayer:
     """Every behavior of a mission for one vehicle, plus the learned DOFs' controls.
 
@@ -204,11 +216,6 @@ class BehaviorLayer:
                 unit.stop_background()
 
     # ------------------------------------------------------------------ checkpoints
-    @staticmethod
-    def _weights_dir(path: str | os.PathLike[str]) -> Path:
-        p = Path(path)
-        return p / "weights" if (p / "weights").is_dir() else p
-
     def save_weights(self, directory: str | os.PathLike[str]) -> dict[str, Path]:
         """Checkpoint every learned DOF into ``directory`` (atomic writes)."""
         d = Path(directory)
@@ -217,7 +224,7 @@ class BehaviorLayer:
     def load_weights(self, path: str | os.PathLike[str]) -> list[str]:
         """Load the checkpoints of a run directory (or its ``weights/`` folder) into the
         learned DOFs that have one; return those. FileNotFoundError when none has one."""
-        d = self._weights_dir(path)
+        d = weights_dir(path)
         loaded = []
         for ref, u in self.units.items():
             f = d / f"{ref}.pt"

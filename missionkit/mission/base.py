@@ -42,10 +42,12 @@ Path = tuple[str | int, ...]
 
 @dataclass(frozen=True)
 class Problem:
-    """One thing wrong with a mission, at a dotted path into the document."""
+    """One thing wrong with a mission, at a dotted path into the document; a ``warning`` is
+    legal but most likely not what was meant (the mission still runs)."""
 
     path: Path
     message: str
+    warning: bool = False
 
 
 def did_you_mean(name: str, candidates: Iterable[str]) -> str:

@@ -54,9 +54,12 @@ def _vec(v: Sequence[float]) -> str:
     return "[" + ", ".join(_g(c) for c in v) + "]"
 
 
-def cross_check(mission: Mission, profile: VehicleProfile) -> list[Problem]:
-    """Every problem that relates two places of ``mission``, or it and its vehicle."""
-    return _Checker(mission, profile).run()
+def cross_check(
+    mission: Mission, profile: VehicleProfile, trained: Collection[str] = ()
+) -> list[Problem]:
+    """Every problem that relates two places of ``mission``, or it and its vehicle, errors
+    and warnings. ``trained``: learned DOFs a run starts from checkpoints."""
+    return _Checker(mission, profile, trained).run()
 
 
 def priority_problems(priority: Sequence[str], behaviors: Collection[str]) -> list[Problem]:
@@ -85,6 +88,21 @@ def priority_problems(priority: Sequence[str], behaviors: Collection[str]) -> li
     return problems
 
 
+def _covers(first: BaseModel, then: BaseModel) -> bool:
+    """Whether every point of region ``then`` is in region ``first`` (so, checked first,
+    ``first`` leaves ``then`` nothing to match)."""
+    if isinstance(first, IntervalRegion) and isinstance(then, IntervalRegion):
+        (a, b), (c, d) = first.interval, then.interval
+        return first.variable == then.variable and c < d and a <= c and d <= b
+    if isinstance(first, CircleRegion) and isinstance(then, CircleRegion):
+        if first.variables != then.variables or then.radius <= 0:
+            return False
+        if len(first.center) != len(first.variables) or len(then.center) != len(then.variables):
+            return False  # reported on its own
+        return math.dist(first.center, then.center) + then.radius <= first.radius
+    return False
+
+
 #: The camera's normalized image coordinates, each in [-1, 1].
 _IMAGE_VARIABLES = ("f_x", "f_y", "f_z")
 
@@ -103,13 +121,15 @@ def _undeclared(name: str, behaviors: Collection[str]) -> str:
 
 
 class _Checker:
-    def __init__(self, mission: Mission, profile: VehicleProfile) -> None:
+    def __init__(self, mission: Mission, profile: VehicleProfile, trained: Collection[str]) -> None:
         self.m = mission
         self.p = profile
+        self.trained = trained
         self.problems: list[Problem] = []
         self.variables = profile.sensors.variables()
         self.has_camera = profile.sensors.camera is not None
         self.has_positioning = profile.sensors.positioning is not None
+        self.hull = profile.geometry.diameter / 2
 
     def run(self) -> list[Problem]:
         self.priority()
@@ -127,10 +147,15 @@ class _Checker:
         for j, command in enumerate(self.m.world.teleoperation):
             self.teleop(("world", "teleoperation", j), command)
         self.world()
+        self.never_active()
+        self.untrained()
         return self.problems
 
     def add(self, path: Path, message: str) -> None:
         self.problems.append(Problem(path, message))
+
+    def warn(self, path: Path, message: str) -> None:
+        self.problems.append(Problem(path, message, warning=True))
 
     # ----------------------------------------------------------------- names
 
@@ -233,6 +258,13 @@ class _Checker:
                     f"{_g(spec.influence_distance)}): the activation rises from 0 at the one "
                     "to 1 at the other",
                 )
+            elif spec.influence_distance >= (reach := self.half_width() - self.hull):
+                self.warn(
+                    (*path, "influence_distance"),
+                    f"{_g(spec.influence_distance)} m reaches every point of the tank (the "
+                    f"hull is never more than {_g(reach)} m from the wall): the repulsion "
+                    "acts everywhere",
+                )
         if isinstance(spec, SonqlBehavior):
             for dof, learned in spec.dofs.items():
                 self.controlled(dof, (*path, "dofs", dof))
@@ -259,8 +291,16 @@ class _Checker:
                 (*path, "action", "resolution"),
                 f"must be >= 2 (got {spec.action.resolution}): the max runs over the actions",
             )
-        for r, region in enumerate(spec.reward.regions):
+        regions = spec.reward.regions
+        for r, region in enumerate(regions):
             at: Path = (*path, "reward", "regions", r)
+            cover = next((i for i in range(r) if _covers(regions[i], region)), None)
+            if cover is not None:
+                self.add(
+                    at,
+                    f"never matches: regions.{cover} comes first and covers it (the first "
+                    "region that matches gives the reward)",
+                )
             if isinstance(region, IntervalRegion):
                 self.variable(region.variable, (*at, "variable"))
                 lo, hi = region.interval
@@ -325,6 +365,8 @@ class _Checker:
                             f"'{ref}' is idle in this task: it proposes nothing, so its "
                             "rewards say nothing of its learning",
                         )
+                    elif known:
+                        self.threshold(cond, at)
                 elif isinstance(cond, TargetSeenCond):
                     self.camera("target_seen", (*at, "target_seen"))
                 elif isinstance(cond, TargetLostCond):
@@ -355,6 +397,27 @@ class _Checker:
                 self.teleop((*path, "events", j, "teleoperate"), event.teleoperate)
             elif isinstance(event, TargetMotionEvent):
                 self.motion((*path, "events", j, "target_motion"), event.target_motion)
+
+    def threshold(self, cond: ConvergedCond, path: Path) -> None:
+        """A convergence threshold above the DOF's best reward can never be reached."""
+        spec = cond.spec
+        name, dof = spec.dof.rsplit(".", 1)
+        behavior = self.m.behaviors[name]
+        assert isinstance(behavior, SonqlBehavior)  # dof_ref said so
+        reward = next(d for k, d in behavior.dofs.items() if k == dof).reward
+        best = max(
+            [reg.reward for reg in reward.regions]
+            + [reward.default]
+            + ([] if reward.lost is None else [reward.lost])
+        )
+        if spec.threshold > best:
+            if "threshold" in spec.model_fields_set:
+                path = (*path[:-1], "threshold")
+            self.add(
+                path,
+                f"the mean reward can never reach the threshold {_g(spec.threshold)}: "
+                f"'{spec.dof}' earns at most {_g(best)}",
+            )
 
     def reachable(self, cond: BaseModel, timeout: float, path: Path) -> None:
         """An ``until`` condition that needs longer than the task's timeout can never hold."""
@@ -411,6 +474,20 @@ class _Checker:
                 reason += f" (its hull radius {_g(margin)} m included)"
             self.add(path, f"{what} {_vec(position)} is outside the tank: {reason}")
 
+    def half_width(self) -> float:
+        """The farthest a point of the tank's floor plan can be from its wall (m)."""
+        tank = self.m.world.tank
+        if isinstance(tank, CylinderTank):
+            return tank.diameter / 2
+        return min(tank.length, tank.width) / 2
+
+    def span(self) -> float:
+        """The farthest the target can be from the vehicle's center, horizontally (m)."""
+        tank, hull = self.m.world.tank, self.hull
+        if isinstance(tank, CylinderTank):
+            return tank.diameter - hull
+        return math.hypot(tank.length - hull, tank.width - hull)
+
     def motion(self, path: Path, motion: BaseModel) -> None:
         if isinstance(motion, ApproachMotion):
             if motion.retreat is not None and motion.retreat <= motion.distance:
@@ -419,6 +496,14 @@ class _Checker:
                     f"retreat ({_g(motion.retreat)} m) must be more than distance "
                     f"({_g(motion.distance)} m)",
                 )
+            for key in ("distance", "retreat"):
+                far = getattr(motion, key)
+                if far is not None and far >= self.span():
+                    self.warn(
+                        (*path, key),
+                        f"the target can never be {_g(far)} m from the vehicle: in this tank "
+                        f"it is at most {_g(self.span())} m from the vehicle's center",
+                    )
         elif isinstance(motion, WaypointMotion):
             for k, point in enumerate(motion.points):
                 self.inside((*path, "points", k), "the way-point", point)
@@ -444,9 +529,46 @@ class _Checker:
                     "leaves the tank",
                 )
 
+    def never_active(self) -> None:
+        """A behavior that no task runs (each task lists its behaviors, none this one)."""
+        tasks = self.m.tasks
+        if any(t.behaviors is None for t in tasks):
+            return
+        for k, name in enumerate(self.m.priority):
+            if name in self.m.behaviors and not any(name in (t.behaviors or ()) for t in tasks):
+                self.warn(
+                    ("priority", k),
+                    f"'{name}' is in no task's behaviors: it never runs",
+                )
+
+    def untrained(self) -> None:
+        """A learned DOF that acts greedily before any task has learned it acts from its
+        initial (random) weights: most likely a learning task is missing or comes later."""
+        for name, spec in self.m.behaviors.items():
+            if not isinstance(spec, SonqlBehavior):
+                continue
+            for dof in spec.dofs:
+                ref = f"{name}.{dof}"
+                if ref in self.trained:
+                    continue
+                for i, task in enumerate(self.m.tasks):
+                    if task.behaviors is not None and name not in task.behaviors:
+                        continue
+                    mode = task.dof_mode(ref)
+                    if mode in ("learning", "adapting"):
+                        break
+                    if mode == "greedy":
+                        self.warn(
+                            ("tasks", i, "name"),
+                            f"'{ref}' acts greedily in task '{task.name}' but no task before "
+                            "learns it: it acts from its initial (random) weights (learn it "
+                            "first, make it idle here, or start the run from --weights)",
+                        )
+                        break
+
     def world(self) -> None:
         world = self.m.world
-        hull = self.p.geometry.diameter / 2
+        hull = self.hull
         tank = world.tank
         room = (
             tank.diameter if isinstance(tank, CylinderTank) else min(tank.length, tank.width),

@@ -8,7 +8,7 @@ scripts one format to parse.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, Literal
 
 from missionkit.mission.base import Path
 
@@ -39,18 +39,26 @@ def describe(value: Any) -> str:
     return f"the {type(value).__name__} {value}"
 
 
+Severity = Literal["error", "warning"]
+
+
 @dataclass(frozen=True)
 class Diagnostic:
-    """A problem at a 1-based (line, col) of ``file``, about the node at dotted ``path``."""
+    """A problem at a 1-based (line, col) of ``file``, about the node at dotted ``path``.
+
+    An ``error`` stops the mission; a ``warning`` (shown as ``... path: warning: message``)
+    does not, unless ``validate --strict`` is asked for."""
 
     file: str
     line: int
     col: int
     path: str
     message: str
+    severity: Severity = "error"
 
     def format(self) -> str:
-        return f"{self.file}:{self.line}:{self.col}: {self.path or ROOT}: {self.message}"
+        kind = "warning: " if self.severity == "warning" else ""
+        return f"{self.file}:{self.line}:{self.col}: {self.path or ROOT}: {kind}{self.message}"
 
     def to_dict(self) -> dict[str, str | int]:
         return {
@@ -59,6 +67,7 @@ class Diagnostic:
             "col": self.col,
             "path": self.path,
             "message": self.message,
+            "severity": self.severity,
         }
 
     def __str__(self) -> str:

@@ -16,7 +16,7 @@ import math
 import operator
 import re
 import types
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Collection, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path as FsPath
 from typing import Annotated, Any, Literal, NamedTuple, TypeVar, Union, get_args, get_origin
@@ -33,6 +33,7 @@ from missionkit.mission.errors import (
     Diagnostic,
     MissionInvalid,
     ProfileInvalid,
+    Severity,
     describe,
     dotted,
 )
@@ -67,6 +68,8 @@ class LoadedMission:
     data: dict[str, Any]
     #: The text of the vehicle profile file, if the mission names one (None: built-in).
     profile_text: str | None = None
+    #: What is legal but most likely not meant (the mission runs all the same).
+    warnings: tuple[Diagnostic, ...] = ()
 
     def run_files(self, seed: int) -> dict[str, str]:
         """The files a run directory keeps of its input, name -> text: ``mission.yaml`` with
@@ -89,12 +92,15 @@ def load_mission(
     path: str | FsPath,
     overrides: Sequence[str] = (),
     extra_behaviors: Mapping[str, type[BaseModel]] = types.MappingProxyType({}),
+    trained: Collection[str] = (),
 ) -> LoadedMission:
     """Load, override, validate and cross-check the mission file at ``path``.
 
     ``overrides``: ``dotted.path=value`` strings (the CLI's ``--set``), applied before
     validation. ``extra_behaviors``: behavior ``type`` name -> spec model from plugins.
-    Raises :class:`MissionInvalid` with every problem found.
+    ``trained``: the learned DOFs (``behavior.dof``) a run starts from checkpoints, which
+    need no task to learn them. Raises :class:`MissionInvalid` with every error found; the
+    warnings are the result's ``warnings``.
     """
     parsed = _parsed(path, overrides)
     if is_profile_data(parsed.data):
@@ -110,7 +116,7 @@ def load_mission(
                 )
             ]
         )
-    return _mission(path, parsed, extra_behaviors)
+    return _mission(path, parsed, extra_behaviors, trained)
 
 
 def load_file(
@@ -124,7 +130,7 @@ def load_file(
     (:class:`ProfileInvalid` for a profile file)."""
     parsed = _parsed(path, overrides)
     if not is_profile_data(parsed.data):
-        return _mission(path, parsed, extra_behaviors)
+        return _mission(path, parsed, extra_behaviors, ())
     profile, diagnostics = _profile_from(parsed)
     if diagnostics or profile is None:
         raise ProfileInvalid(_ordered(diagnostics, str(path)))
@@ -137,7 +143,10 @@ def is_profile_data(data: Mapping[str, Any]) -> bool:
 
 
 def _mission(
-    path: str | FsPath, parsed: _Parsed, extra_behaviors: Mapping[str, type[BaseModel]]
+    path: str | FsPath,
+    parsed: _Parsed,
+    extra_behaviors: Mapping[str, type[BaseModel]],
+    trained: Collection[str],
 ) -> LoadedMission:
     file, data, source = str(path), parsed.data, parsed.source
     diagnostics = list(parsed.diagnostics)
@@ -151,13 +160,16 @@ def _mission(
         profile, profile_errors, profile_text = _load_profile(vehicle, FsPath(path).parent, at)
         diagnostics += profile_errors
     if mission is not None and profile is not None:
-        diagnostics += [_at(source, p) for p in cross_check(mission, profile)]
+        diagnostics += [_at(source, p) for p in cross_check(mission, profile, trained)]
     else:  # the names can be checked all the same
         diagnostics += [_at(source, p) for p in _raw_priority_problems(data)]
-    if diagnostics:
-        raise MissionInvalid(_ordered(diagnostics, file))
+    errors = [d for d in diagnostics if d.severity == "error"]
+    if errors:  # the warnings wait: what they say may change with the fix
+        raise MissionInvalid(_ordered(errors, file))
     assert mission is not None and profile is not None
-    return LoadedMission(mission, profile, FsPath(path), _yaml_text(data), data, profile_text)
+    warnings = tuple(_ordered(diagnostics, file))
+    text = _yaml_text(data)
+    return LoadedMission(mission, profile, FsPath(path), text, data, profile_text, warnings)
 
 
 def load_profile(ref: str, base_dir: FsPath, *, at: Mark | None = None) -> VehicleProfile:
@@ -234,7 +246,9 @@ def _raw_priority_problems(data: Any) -> list[Problem]:
 
 def _at(source: SourceMap, problem: Problem) -> Diagnostic:
     mark = source.at(problem.path)
-    return Diagnostic(mark.file, mark.line, mark.col, dotted(problem.path), problem.message)
+    severity: Severity = "warning" if problem.warning else "error"
+    path = dotted(problem.path)
+    return Diagnostic(mark.file, mark.line, mark.col, path, problem.message, severity)
 
 
 def _ordered(diagnostics: Iterable[Diagnostic], main_file: str) -> list[Diagnostic]:

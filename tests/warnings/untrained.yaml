@@ -1,0 +1,35 @@
+# X follows from untrained weights: no task before 'follow' learns it
+# warn: 34:11: tasks.1.name: 'target_following.x' acts greedily in task 'follow' but no task before learns it
+name: untrained
+vehicle: uris
+world:
+  tank: {shape: cylinder, diameter: 4.5, depth: 1.2}
+  hold_depth: 0.6
+  vehicle: {position: [-1.2, 0.0, 0.6]}
+  target: {position: [0.4, 0.0, 0.6]}
+behaviors:
+  wall_avoidance: {type: repulsion}
+  target_following:
+    type: sonql
+    activation: {when: target_seen}
+    dofs:
+      yaw:
+        state: [f_y, df_y]
+        reward:
+          regions: [{variable: f_y, interval: [-0.2, 0.2], reward: 1}]
+        sonql: {alpha: 0.1, gamma: 0.9, epsilon: 0.3}
+      x:
+        state: [f_x, df_x]
+        reward:
+          regions: [{variable: f_x, interval: [0.1, 0.4], reward: 1}]
+        sonql: {alpha: 0.1, gamma: 0.9, epsilon: 0.3}
+  target_recovery: {type: recovery, complement_of: target_following}
+priority: [wall_avoidance, target_following, target_recovery]
+tasks:
+  - name: learn_yaw
+    learn: [target_following.yaw]
+    idle: [target_following.x]       # idle: no warning here
+    until: [{converged: target_following.yaw}]
+    timeout: 150
+  - name: follow
+    until: [{duration: 60}]
