@@ -310,11 +310,12 @@ def test_the_profile_schema_rejects_what_the_loader_rejects() -> None:
 # --------------------------------------------------------------------------- processes
 
 
-def test_validate_does_not_import_torch_or_numba() -> None:
+@pytest.mark.parametrize("mission", [SHIPPED[0], ROOT / "tests" / "warnings" / "current.yaml"])
+def test_validate_does_not_import_torch_or_numba(mission: Path) -> None:
     code = (
         "import sys, missionkit.cli as c\n"
         "try:\n"
-        f"    c.app(['validate', {str(SHIPPED[0])!r}])\n"
+        f"    c.app(['validate', {str(mission)!r}])\n"
         "except SystemExit as e:\n"
         "    assert e.code == 0, e.code\n"
         "assert 'torch' not in sys.modules and 'numba' not in sys.modules\n"

@@ -3,12 +3,14 @@
 from __future__ import annotations
 
 import math
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 import pytest
 import yaml
 
+from missionkit.mission.loader import load_mission
 from missionkit.mission.models import (
     ApproachMotion,
     BoxTank,
@@ -30,7 +32,6 @@ from missionkit.sim import (
     TargetMover,
     ThrustAllocator,
     Vehicle,
-    allocation_matrix,
 )
 
 #: Documented settling times (s): a step from rest to the velocity limit is within 5% from
@@ -139,14 +140,14 @@ def test_setpoints_clamped_to_velocity_limit(uris: VehicleProfile) -> None:
 
 
 def test_allocation_conventions(uris: VehicleProfile, odin: VehicleProfile) -> None:
-    b = allocation_matrix(uris)
+    b = uris.allocation_matrix()
     assert b.shape == (4, 4)
     assert np.allclose(b[1], 0.0)  # no thruster pushes sideways
     # A positive yaw rate turns the nose toward +y (right): the port thruster pushes harder.
     thrusts = ThrustAllocator(uris).allocate([0.0, 0.0, 0.0, 1.0])
     names = [t.name for t in uris.thrusters]
     assert thrusts[names.index("port")] > 0 > thrusts[names.index("starboard")]
-    assert np.linalg.matrix_rank(allocation_matrix(odin)) == 4
+    assert np.linalg.matrix_rank(odin.allocation_matrix()) == 4
 
 
 def test_allocation_saturation_keeps_direction(odin: VehicleProfile) -> None:
@@ -249,6 +250,33 @@ def test_current_drifts_an_idle_vehicle(uris: VehicleProfile) -> None:
     for _ in range(600):
         vehicle.step(np.zeros(4), 0.1, None, (0.05, 0.0, 0.0))
     assert vehicle.velocity_tank() == pytest.approx([0.05, 0.0, 0.0], abs=2e-4)
+
+
+@pytest.mark.parametrize("name", ["uris", "odin"])
+def test_validate_warns_of_a_current_just_where_the_vehicle_stops_holding(name: str) -> None:
+    """`validate`'s current warning (the drag over the thrusters' surge force limit) against
+    the simulated vehicle facing the current with zero velocity setpoints."""
+    profile = load(name)
+    physics = profile.physics
+    limit = profile.force_limits()["x"]
+    lin, quad = physics.linear_damping["x"], physics.quadratic_damping["x"]
+    holding = (-lin + math.sqrt(lin * lin + 4 * quad * limit)) / (2 * quad)  # drag = limit
+    # Facing the current is the best heading of both (ODIN's diagonal gets two thrusters).
+    assert profile.current_margin(holding) == pytest.approx(1.0, rel=1e-6)
+    mission = Path(__file__).resolve().parent.parent / "missions" / f"{name}_follow.yaml"
+    for speed, holds in ((0.9 * holding, True), (1.1 * holding, False)):
+        # Along the pool's y: the ODIN mission's pool is longer than wide in x.
+        warnings = load_mission(mission, [f"world.current=[0.0, {speed}, 0.0]"]).warnings
+        vehicle = Vehicle(profile, VehicleStart(position=[0.0, 0.0, 100.0], yaw_deg=-90.0))
+        control = LowLevelControl(profile, hold_depth=None)
+        for _ in range(round(120.0 / profile.control_period)):  # the integral is slow
+            thrusts = control.step(np.zeros(len(profile.dofs)), vehicle.nu, vehicle.eta)
+            vehicle.step(thrusts, profile.control_period, None, (0.0, speed, 0.0))
+        drift = float(vehicle.velocity_tank()[1])
+        if holds:
+            assert abs(drift) < 0.01 and not warnings
+        else:
+            assert drift > 0.05 and [w.path for w in warnings] == ["world.current"]
 
 
 # --------------------------------------------------------------------------- tank contact

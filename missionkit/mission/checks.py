@@ -529,6 +529,21 @@ class _Checker:
                     "leaves the tank",
                 )
 
+    def current(self) -> None:
+        """A current whose drag on the vehicle holding still is more than its thrusters can
+        cancel at any heading: it is carried away."""
+        speed = math.hypot(*self.m.world.current[:2])
+        if speed == 0.0:
+            return
+        margin = self.p.current_margin(speed)
+        if margin < 1.0:
+            self.warn(
+                ("world", "current"),
+                f"a {_g(speed)} m/s current drags the vehicle more than its thrusters can "
+                f"cancel, whichever way it faces (at best {margin:.0%} of the drag): it is "
+                "carried away",
+            )
+
     def never_active(self) -> None:
         """A behavior that no task runs (each task lists its behaviors, none this one)."""
         tasks = self.m.tasks
@@ -593,6 +608,7 @@ class _Checker:
                 f"its radius {_g(hull)} m)",
             )
         self.motion(("world", "target", "motion"), world.target.motion)
+        self.current()
         depth = world.tank.depth
         if world.hold_depth is not None:
             at: Path = ("world", "hold_depth")

@@ -9,9 +9,13 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from typing import Literal
+from typing import TYPE_CHECKING, Literal
 
 from pydantic import Field, field_validator
+
+if TYPE_CHECKING:
+    import numpy as np
+    import numpy.typing as npt
 
 from missionkit.mission.base import (
     DOF_NAMES,
@@ -151,6 +155,47 @@ class VehicleProfile(StrictModel):
     thrusters: list[Thruster] = Field(min_length=1)
     physics: Physics
     control: ControlSpec
+
+    def allocation_matrix(self) -> npt.NDArray[np.float64]:
+        """B (4 x thrusters): generalized force [X, Y, Z, N] per newton of each thruster."""
+        import numpy as np  # validation runs without numpy unless a check needs it
+
+        return np.array([t.generalized_force() for t in self.thrusters], dtype=np.float64).T
+
+    def force_limits(self) -> dict[str, float]:
+        """The largest pure force (N) or yaw moment (N m) the thrusters give in each of
+        x, y, z, yaw (0: out of reach), through the pseudo-inverse allocation whose thrusts
+        are scaled down together when one saturates (``sim.control.ThrustAllocator``)."""
+        import numpy as np
+
+        pinv = np.linalg.pinv(self.allocation_matrix())
+        max_thrust = np.array([t.max_thrust for t in self.thrusters], dtype=np.float64)
+        peak = (np.abs(pinv) / max_thrust[:, None]).max(axis=0)
+        return {d: 1.0 / float(p) if p > 1e-12 else 0.0 for d, p in zip(DOFS, peak, strict=True)}
+
+    def current_margin(self, speed: float) -> float:
+        """How many times over the thrusters can cancel the drag of a horizontal current of
+        ``speed`` m/s on the vehicle holding still, at its best heading (below 1: the
+        current carries it away whichever way it faces)."""
+        import numpy as np
+
+        b = self.allocation_matrix()
+        pinv = np.linalg.pinv(b)
+        lin, quad = self.physics.linear_damping, self.physics.quadratic_damping
+        heading = np.linspace(0.0, 2.0 * math.pi, 720, endpoint=False)
+        # The current in the body frame at each heading, and its drag [X, Y, 0, 0].
+        drag = np.zeros((4, heading.size))
+        axes: tuple[Dof, ...] = ("x", "y")
+        components = (np.cos(heading), np.sin(heading))
+        for k, (d, component) in enumerate(zip(axes, components, strict=True)):
+            rel = speed * component
+            drag[k] = (lin.get(d, 0.0) + quad.get(d, 0.0) * np.abs(rel)) * rel
+        thrusts = pinv @ drag
+        reachable = np.abs(b @ thrusts - drag).max(axis=0) <= 1e-9 * max(1.0, speed)
+        max_thrust = np.array([t.max_thrust for t in self.thrusters], dtype=np.float64)
+        load = (np.abs(thrusts) / max_thrust[:, None]).max(axis=0)
+        best = load[reachable].min(initial=math.inf)
+        return math.inf if best == 0.0 else float(1.0 / best)
 
     def problems(self) -> list[Problem]:
         """Cross-field checks, each at its own path (run by the loader)."""

@@ -11,7 +11,6 @@ from missionkit.sim.control import (
     LowLevelControl,
     ThrustAllocator,
     VelocityController,
-    allocation_matrix,
 )
 from missionkit.sim.sensors import Camera, Positioning
 from missionkit.sim.target import TargetMover
@@ -30,6 +29,5 @@ __all__ = [
     "ThrustAllocator",
     "Vehicle",
     "VelocityController",
-    "allocation_matrix",
     "wrap_angle",
 ]

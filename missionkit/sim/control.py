@@ -12,7 +12,7 @@ from collections.abc import Mapping, Sequence
 import numpy as np
 import numpy.typing as npt
 
-from missionkit.mission.base import Dof
+from missionkit.mission.base import DOFS, Dof
 from missionkit.mission.profile import PidGains, VehicleProfile
 
 FloatArray = npt.NDArray[np.float64]
@@ -40,11 +40,6 @@ def per_dof(table: Mapping[Dof, float], default: float = 0.0) -> tuple[float, fl
     )
 
 
-def allocation_matrix(profile: VehicleProfile) -> FloatArray:
-    """B (4 x thrusters): generalized force [X, Y, Z, N] per newton of each thruster."""
-    return np.array([t.generalized_force() for t in profile.thrusters], dtype=np.float64).T
-
-
 class ThrustAllocator:
     """Pseudo-inverse allocation with direction-preserving saturation.
 
@@ -55,15 +50,12 @@ class ThrustAllocator:
     """
 
     def __init__(self, profile: VehicleProfile) -> None:
-        self.matrix: FloatArray = allocation_matrix(profile)
+        self.matrix: FloatArray = profile.allocation_matrix()
         self.pinv: FloatArray = np.asarray(np.linalg.pinv(self.matrix), dtype=np.float64)
         self.max_thrust: FloatArray = np.array([float(t.max_thrust) for t in profile.thrusters])
         # The largest pure force/moment each generalized DOF can get (0: not actuated).
-        ratios = np.abs(self.pinv) / self.max_thrust[:, None]
-        peak = ratios.max(axis=0)
-        self.dof_limit: FloatArray = np.where(
-            peak > 1e-12, 1.0 / np.maximum(peak, 1e-12), 0.0
-        ).astype(np.float64)
+        limits = profile.force_limits()
+        self.dof_limit: FloatArray = np.array([limits[d] for d in DOFS], dtype=np.float64)
 
     def allocate_scaled(self, tau: Sequence[float] | FloatArray) -> tuple[FloatArray, float]:
         """Thrusts for ``tau`` and the scale applied to fit them (1.0: not saturated)."""

@@ -32,7 +32,7 @@ from numba import njit
 
 from missionkit.mission.models import VehicleStart
 from missionkit.mission.profile import VehicleProfile
-from missionkit.sim.control import allocation_matrix, per_dof
+from missionkit.sim.control import per_dof
 from missionkit.sim.world import CONTACT_TOLERANCE, TankGeometry
 
 FloatArray = npt.NDArray[np.float64]
@@ -162,7 +162,7 @@ class Vehicle:
         # Fossen's heave restoring term g_z = -(W - B) (level vehicle); it sits on the
         # left-hand side, so B > W accelerates the vehicle up (toward negative z).
         self.restoring_z: float = float(ph.buoyancy) - float(ph.weight)
-        self.allocation: FloatArray = allocation_matrix(profile)
+        self.allocation: FloatArray = profile.allocation_matrix()
         self.max_thrust: FloatArray = np.array([float(t.max_thrust) for t in profile.thrusters])
         limits = set(self.max_thrust.tolist())
         self._uniform_max_thrust = limits.pop() if len(limits) == 1 else None
