@@ -10,10 +10,11 @@ from __future__ import annotations
 
 import math
 from collections.abc import Collection, Sequence
+from typing import cast
 
 from pydantic import BaseModel
 
-from missionkit.mission.base import DOF_NAMES, Path, Problem, did_you_mean
+from missionkit.mission.base import DOF_NAMES, Dof, Path, Problem, did_you_mean
 from missionkit.mission.models import (
     Activation,
     ApproachMotion,
@@ -404,7 +405,7 @@ class _Checker:
         name, dof = spec.dof.rsplit(".", 1)
         behavior = self.m.behaviors[name]
         assert isinstance(behavior, SonqlBehavior)  # dof_ref said so
-        reward = next(d for k, d in behavior.dofs.items() if k == dof).reward
+        reward = behavior.dofs[cast(Dof, dof)].reward
         best = max(
             [reg.reward for reg in reward.regions]
             + [reward.default]

@@ -13,10 +13,6 @@ from typing import TYPE_CHECKING, Literal
 
 from pydantic import Field, field_validator
 
-if TYPE_CHECKING:
-    import numpy as np
-    import numpy.typing as npt
-
 from missionkit.mission.base import (
     DOF_NAMES,
     DOFS,
@@ -27,6 +23,10 @@ from missionkit.mission.base import (
     StrictModel,
     Vec3,
 )
+
+if TYPE_CHECKING:
+    import numpy as np
+    import numpy.typing as npt
 
 #: The variables each sensor provides; sonql states, reward regions and conditions name them.
 CAMERA_VARIABLES: tuple[str, ...] = ("f_x", "f_y", "f_z", "df_x", "df_y", "df_z", "target_seen")
