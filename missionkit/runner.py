@@ -35,7 +35,7 @@ from missionkit.mission.profile import CAMERA_VARIABLES
 from missionkit.sim.control import LowLevelControl
 from missionkit.sim.sensors import Camera, Positioning
 from missionkit.sim.target import TargetMover
-from missionkit.sim.vehicle import Vehicle
+from missionkit.sim.vehicle import SimulationDiverged, Vehicle
 from missionkit.sim.world import TankGeometry
 from missionkit.telemetry import RunDirectory
 
@@ -466,7 +466,10 @@ class MissionRun:
             if cap is not None and self.t >= cap:
                 return TaskEnd("interrupted", f"stopped at the {cap:g} s cap of the sweep")
             seen_before = self.target_seen
-            facts, row = self._behavior_step()
+            try:
+                facts, row = self._behavior_step()
+            except SimulationDiverged as e:
+                return TaskEnd("aborted", f"the simulation diverged: {e}")
             task.record(facts)
             self._learning_events(task)
             if facts.target_seen != seen_before:

@@ -542,6 +542,28 @@ def test_user_profile_errors_are_reported_in_the_profile_file(blind: Path) -> No
     assert got[0].message == "must not exceed behavior_period (0.5 > 0.3)"
 
 
+@pytest.mark.parametrize(
+    ("change", "needs"),
+    [
+        (("inertia_z: 0.5", "inertia_z: 0.001"), "yaw dynamics"),  # the yaw inertia
+        (("{x: 4.0, yaw: 0.3}", "{x: 4.0e4, yaw: 0.3}"), "surge dynamics"),  # surge damping
+    ],
+)
+def test_physics_too_stiff_for_its_step_is_an_error(
+    blind: Path, change: tuple[str, str], needs: str
+) -> None:
+    profile = blind.parent / "vehicles" / "blind.yaml"
+    profile.write_text(PROFILE.replace(*change))
+    (got,) = problems(blind)
+    physics_line = PROFILE.splitlines().index("physics:") + 1  # dt is not in the file
+    assert (got.file, got.line, got.path) == (str(profile), physics_line, "physics.dt")
+    assert got.message.startswith(f"0.01 s is too long for the {needs}"), got.message
+    # The step it asks for is enough (test_sim checks it against the integration).
+    dt = float(got.message.split("dt < ")[1].split(" ")[0]) * 0.99
+    profile.write_text(PROFILE.replace(*change).replace("physics:\n", f"physics:\n  dt: {dt}\n"))
+    load_mission(blind)
+
+
 def test_vertical_search_and_repulsion_need_heave(blind: Path) -> None:
     text = blind.read_text().replace(
         "wall_avoidance: {type: repulsion}", "wall_avoidance: {type: repulsion, vertical: true}"

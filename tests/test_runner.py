@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import copy
+import dataclasses
 import json
 import re
 import threading
@@ -23,6 +24,7 @@ from missionkit import runner as runner_module
 from missionkit.learning import SONQL
 from missionkit.mission.errors import MissionInvalid
 from missionkit.mission.loader import load_mission
+from missionkit.mission.profile import VehicleProfile
 from missionkit.runner import (
     EXIT_CODES,
     MissionRun,
@@ -134,6 +136,23 @@ def test_collision_aborts_the_mission(write_mission: Any, tmp_path: Path) -> Non
     assert any(e["event"] == "collision" for e in events)
     cols = read_telemetry(tmp_path / "run" / "telemetry.csv")
     assert int(cols["collisions"][-1]) == s["safety"]["collisions"]
+
+
+def test_a_diverging_simulation_aborts_the_mission(write_mission: Any, tmp_path: Path) -> None:
+    """Physics too stiff for their step (which validation rejects: the profile is changed
+    after it) end the run as aborted, with the reason and everything so far on disk."""
+    loaded = load_mission(write_mission())
+    data = loaded.profile.model_dump()
+    data["physics"]["inertia_z"] = 1e-6
+    stiff = dataclasses.replace(loaded, profile=VehicleProfile.model_validate(data))
+    result = run_mission(stiff, RunOptions(out=tmp_path / "run"))
+    assert result.outcome == "aborted" and result.exit_code == 1
+    (task,) = result.summary["tasks"]
+    assert task["outcome"] == "aborted"
+    assert task["reason"].startswith("the simulation diverged: the vehicle's state is no longer")
+    cols = read_telemetry(tmp_path / "run" / "telemetry.csv")
+    assert all(np.isfinite(cols["x"])) and len(cols["t"]) == result.summary["steps"]
+    json.dumps(result.summary, allow_nan=False)  # no NaN reached the summary
 
 
 def test_sweep_cap_interrupts(write_mission: Any) -> None:

@@ -28,6 +28,7 @@ from missionkit.sim import (
     Camera,
     LowLevelControl,
     Positioning,
+    SimulationDiverged,
     TankGeometry,
     TargetMover,
     ThrustAllocator,
@@ -277,6 +278,35 @@ def test_validate_warns_of_a_current_just_where_the_vehicle_stops_holding(name: 
             assert abs(drift) < 0.01 and not warnings
         else:
             assert drift > 0.05 and [w.path for w in warnings] == ["world.current"]
+
+
+def test_a_profile_too_stiff_for_its_step_diverges_where_validation_says(
+    uris: VehicleProfile,
+) -> None:
+    """The profile check's dt bound against the integration: full yaw thrust on a URIS whose
+    inertia is 1/270 of its own diverges at the profile's dt (SimulationDiverged, not a
+    traceback of inf/NaN) and stays within the top speed the check names with the step it
+    asks for (the yaw-rate loop may still ring: its gains are URIS's)."""
+    stiff = with_updates(uris, physics__inertia_z=0.001)
+    (problem,) = stiff.problems()
+    assert problem.path == ("physics", "dt")
+    enough = 0.99 * float(problem.message.split("dt < ")[1].split(" ")[0])
+    top = float(problem.message.split("top speed, ")[1].split(" ")[0])
+    yaw_full = [0.0, 0.0, 5.0]  # clamped to the maximum yaw rate
+    for dt, diverges in ((uris.physics.dt, True), (enough, False)):
+        profile = with_updates(stiff, physics__dt=dt)
+        vehicle = Vehicle(profile, VehicleStart(position=[0.0, 0.0, 100.0]))
+        control = LowLevelControl(profile)
+        steps = range(round(5.0 / profile.control_period))
+        if diverges:
+            with pytest.raises(SimulationDiverged, match="no longer finite"):
+                for _ in steps:
+                    thrusts = control.step(yaw_full, vehicle.nu, vehicle.eta)
+                    vehicle.step(thrusts, profile.control_period)
+        else:
+            for _ in steps:
+                vehicle.step(control.step(yaw_full, vehicle.nu, vehicle.eta), 0.1)
+                assert np.isfinite(vehicle.eta).all() and abs(vehicle.nu[3]) <= top * 1.01
 
 
 # --------------------------------------------------------------------------- tank contact

@@ -246,6 +246,40 @@ class VehicleProfile(StrictModel):
                     f"must not exceed control_period ({self.physics.dt} > {self.control_period})",
                 )
             )
+        elif not out:  # the tables are complete
+            out += self._stiffness_problems(columns)
+        return out
+
+    def _stiffness_problems(self, columns: Sequence[Sequence[float]]) -> list[Problem]:
+        """A physics step too long for a controlled DOF's damping: the vehicle's explicit
+        (Euler) velocity update du = h (F - (d_l + d_q |u|) u) / M overshoots once the
+        damping rate h (d_l + 2 d_q |u|) / M passes 1 and diverges from 2 (sooner with the
+        quadratic term, whose rate grows with each overshoot), at the top speed |u| the
+        thrusters' full force can hold (a bound: every thruster at full thrust toward the DOF).
+        """
+        ph = self.physics
+        out: list[Problem] = []
+        for d in dict.fromkeys(self.dofs):
+            k = DOFS.index(d)
+            thrusts = zip(self.thrusters, columns, strict=True)
+            force = sum(t.max_thrust * abs(c[k]) for t, c in thrusts)
+            rigid, what, unit = (
+                (ph.inertia_z, "inertia", "rad/s") if d == "yaw" else (ph.mass, "mass", "m/s")
+            )
+            mass = rigid + ph.added_mass.get(d, 0.0)
+            lin, quad = ph.linear_damping[d], ph.quadratic_damping[d]
+            top = (-lin + math.sqrt(lin * lin + 4 * quad * force)) / (2 * quad) if quad > 0 else 0.0
+            rate = lin + 2 * quad * top
+            if ph.dt * rate / mass >= 1.0:
+                out.append(
+                    Problem(
+                        ("physics", "dt"),
+                        f"{ph.dt:g} s is too long for the {DOF_NAMES[d]} dynamics: its {what} "
+                        f"{mass:g} (added included) against a damping of up to {rate:.3g} (at "
+                        f"its top speed, {top:.3g} {unit}) makes the integration overshoot and "
+                        f"diverge; it needs dt < {mass / rate:.3g} s",
+                    )
+                )
         return out
 
 

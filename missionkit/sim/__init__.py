@@ -14,7 +14,7 @@ from missionkit.sim.control import (
 )
 from missionkit.sim.sensors import Camera, Positioning
 from missionkit.sim.target import TargetMover
-from missionkit.sim.vehicle import DOF_INDEX, StepInfo, Vehicle, wrap_angle
+from missionkit.sim.vehicle import DOF_INDEX, SimulationDiverged, StepInfo, Vehicle, wrap_angle
 from missionkit.sim.world import TankGeometry
 
 __all__ = [
@@ -23,6 +23,7 @@ __all__ = [
     "DepthController",
     "LowLevelControl",
     "Positioning",
+    "SimulationDiverged",
     "StepInfo",
     "TankGeometry",
     "TargetMover",

@@ -57,6 +57,11 @@ class StepInfo:
 _NO_CONTACT = StepInfo(0, False, None)
 
 
+class SimulationDiverged(ArithmeticError):
+    """The vehicle's state stopped being finite: its physics are too stiff for their step
+    (validation catches the damping's case; this is the guard for the rest)."""
+
+
 def wrap_angle(a: float) -> float:
     """Angle in [-pi, pi)."""
     return (a + math.pi) % (2.0 * math.pi) - math.pi
@@ -277,6 +282,12 @@ class Vehicle:
         while done < n:
             k, stopped = _euler_steps(eta, nu, *force, *flow, self._params, near, n - done, h)
             done += k
+            if not math.isfinite(sum(eta.tolist()) + sum(nu.tolist())):
+                raise SimulationDiverged(
+                    f"the vehicle's state is no longer finite at t = {self.time + done * h:.6g} s "
+                    f"(pose {eta.tolist()}, velocity {nu.tolist()}): its physics are too stiff "
+                    f"for the physics step dt = {self.dt:g} s"
+                )
             if tank is None:
                 continue
             if k > 1 or not stopped:
