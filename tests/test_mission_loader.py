@@ -543,24 +543,40 @@ def test_user_profile_errors_are_reported_in_the_profile_file(blind: Path) -> No
 
 
 @pytest.mark.parametrize(
-    ("change", "needs"),
+    ("changes", "needs"),
     [
-        (("inertia_z: 0.5", "inertia_z: 0.001"), "yaw dynamics"),  # the yaw inertia
-        (("{x: 4.0, yaw: 0.3}", "{x: 4.0e4, yaw: 0.3}"), "surge dynamics"),  # surge damping
+        # The yaw inertia (and a yaw-rate gain its sampled loop takes: the next test)
+        ([("inertia_z: 0.5", "inertia_z: 0.001"), ("yaw: {kp: 1.5}", "yaw: {kp: 0.2}")], "yaw"),
+        ([("{x: 4.0, yaw: 0.3}", "{x: 4.0e4, yaw: 0.3}")], "surge"),  # the surge damping
     ],
 )
 def test_physics_too_stiff_for_its_step_is_an_error(
-    blind: Path, change: tuple[str, str], needs: str
+    blind: Path, changes: list[tuple[str, str]], needs: str
 ) -> None:
-    profile = blind.parent / "vehicles" / "blind.yaml"
-    profile.write_text(PROFILE.replace(*change))
+    text = PROFILE
+    for change in changes:
+        text = text.replace(*change)
+    profile = write(blind.parent / "vehicles" / "blind.yaml", text)
     (got,) = problems(blind)
     physics_line = PROFILE.splitlines().index("physics:") + 1  # dt is not in the file
     assert (got.file, got.line, got.path) == (str(profile), physics_line, "physics.dt")
-    assert got.message.startswith(f"0.01 s is too long for the {needs}"), got.message
+    assert got.message.startswith(f"0.01 s is too long for the {needs} dynamics"), got.message
     # The step it asks for is enough (test_sim checks it against the integration).
     dt = float(got.message.split("dt < ")[1].split(" ")[0]) * 0.99
-    profile.write_text(PROFILE.replace(*change).replace("physics:\n", f"physics:\n  dt: {dt}\n"))
+    write(profile, text.replace("physics:\n", f"physics:\n  dt: {dt}\n"))
+    load_mission(blind)
+
+
+def test_a_velocity_gain_the_sampled_loop_cannot_take_is_an_error(blind: Path) -> None:
+    # mass 30 + 15 added, linear damping 4, at 0.1 s: kp below 4 (1 + a) / (1 - a) = 900.006
+    profile = write(
+        blind.parent / "vehicles" / "blind.yaml", PROFILE.replace("kp: 150.0", "kp: 901")
+    )
+    (got,) = problems(blind)
+    assert got.path == "control.velocity.x.kp"
+    assert (got.line, got.col) == (PROFILE.splitlines().index("    x: {kp: 150.0}") + 1, 13)
+    assert "unstable" in got.message and "kp must be below 900" in got.message, got.message
+    write(profile, PROFILE.replace("kp: 150.0", "kp: 899"))
     load_mission(blind)
 
 

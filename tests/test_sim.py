@@ -285,13 +285,12 @@ def test_a_profile_too_stiff_for_its_step_diverges_where_validation_says(
 ) -> None:
     """The profile check's dt bound against the integration: full yaw thrust on a URIS whose
     inertia is 1/270 of its own diverges at the profile's dt (SimulationDiverged, not a
-    traceback of inf/NaN) and stays within the top speed the check names with the step it
-    asks for (the yaw-rate loop may still ring: its gains are URIS's)."""
-    stiff = with_updates(uris, physics__inertia_z=0.001)
+    traceback of inf/NaN) and tracks its yaw rate with the step the check asks for (and a
+    yaw-rate gain the sampled loop takes: the next test)."""
+    stiff = with_updates(uris, physics__inertia_z=0.001, control__velocity__yaw__kp=0.2)
     (problem,) = stiff.problems()
     assert problem.path == ("physics", "dt")
     enough = 0.99 * float(problem.message.split("dt < ")[1].split(" ")[0])
-    top = float(problem.message.split("top speed, ")[1].split(" ")[0])
     yaw_full = [0.0, 0.0, 5.0]  # clamped to the maximum yaw rate
     for dt, diverges in ((uris.physics.dt, True), (enough, False)):
         profile = with_updates(stiff, physics__dt=dt)
@@ -306,7 +305,42 @@ def test_a_profile_too_stiff_for_its_step_diverges_where_validation_says(
         else:
             for _ in steps:
                 vehicle.step(control.step(yaw_full, vehicle.nu, vehicle.eta), 0.1)
-                assert np.isfinite(vehicle.eta).all() and abs(vehicle.nu[3]) <= top * 1.01
+            assert vehicle.nu[3] == pytest.approx(uris.max_velocity["yaw"], rel=0.02)
+
+
+KP_X = "control__velocity__x__kp"
+
+
+def velocity_ripple(profile: VehicleProfile, dof: str) -> float:
+    """The velocity's standard deviation over the last 5 of 10 s at half its maximum
+    setpoint, relative to the setpoint (0: settled)."""
+    vehicle = Vehicle(profile, VehicleStart(position=[0.0, 0.0, 100.0]))
+    control = LowLevelControl(profile)
+    setpoint = np.zeros(len(profile.dofs))
+    setpoint[profile.dofs.index(dof)] = target = 0.5 * profile.max_velocity[dof]
+    trace = []
+    for _ in range(round(10.0 / profile.control_period)):
+        vehicle.step(control.step(setpoint, vehicle.nu, vehicle.eta), profile.control_period)
+        trace.append(float(vehicle.nu[DOF_INDEX[dof]]))
+    return float(np.std(trace[len(trace) // 2 :])) / target
+
+
+@pytest.mark.parametrize(("mass", "added"), [(22.2, 11.2), (5.0, 2.5), (2.0, 1.0)])
+def test_the_velocity_gain_bound_is_where_the_sampled_loop_starts_to_oscillate(
+    uris: VehicleProfile, mass: float, added: float
+) -> None:
+    """URIS's surge at other masses, its gain just under and over the bound the profile
+    check names (a smaller vehicle given URIS's gains is the case it is for)."""
+    light = with_updates(uris, physics__mass=mass, physics__added_mass__x=added)
+    gain = ("control", "velocity", "x", "kp")
+    (message,) = [p.message for p in with_updates(light, **{KP_X: 1e6}).problems()]
+    bound = float(message.split("kp must be below ")[1])
+    under = with_updates(light, **{KP_X: 0.9 * bound})
+    assert under.problems() == []
+    assert velocity_ripple(under, "x") < 0.01
+    over = with_updates(light, **{KP_X: 1.1 * bound})
+    assert [p.path for p in over.problems()] == [gain]
+    assert velocity_ripple(over, "x") > 0.1
 
 
 # --------------------------------------------------------------------------- tank contact

@@ -248,7 +248,42 @@ class VehicleProfile(StrictModel):
             )
         elif not out:  # the tables are complete
             out += self._stiffness_problems(columns)
+            out += self._loop_problems()
         return out
+
+    def _loop_problems(self) -> list[Problem]:
+        """A velocity gain the sampled loop cannot take: over one control period T the DOF
+        (mass or inertia M, linear damping d) decays by a = exp(-T d / M), so proportional
+        control moves the closed-loop pole to a - (1 - a) kp / d, which passes -1 (an
+        oscillation that grows until the thrusters saturate) once kp reaches
+        d (1 + a) / (1 - a) (2 M / T without damping). The integral and derivative terms
+        only lower that bound."""
+        ph, period = self.physics, self.control_period
+        out: list[Problem] = []
+        for d in dict.fromkeys(self.dofs):
+            mass, what = self._inertia(d)
+            damping = ph.linear_damping[d]
+            a = math.exp(-period * damping / mass)
+            bound = damping * (1 + a) / (1 - a) if damping > 0 else 2 * mass / period
+            kp = self.control.velocity[d].kp
+            if kp >= bound:
+                out.append(
+                    Problem(
+                        ("control", "velocity", d, "kp"),
+                        f"{kp:g} makes the sampled {DOF_NAMES[d]} velocity loop unstable (it "
+                        f"oscillates): with {what} {mass:g} "
+                        f"(added included) and linear damping {damping:g}, at control_period "
+                        f"{period:g} s, kp must be below {bound:.4g}",
+                    )
+                )
+        return out
+
+    def _inertia(self, dof: Dof) -> tuple[float, str]:
+        """What resists acceleration in ``dof``, added mass included, and its name."""
+        ph = self.physics
+        if dof == "yaw":
+            return ph.inertia_z + ph.added_mass.get(dof, 0.0), "inertia"
+        return ph.mass + ph.added_mass.get(dof, 0.0), "mass"
 
     def _stiffness_problems(self, columns: Sequence[Sequence[float]]) -> list[Problem]:
         """A physics step too long for a controlled DOF's damping: the vehicle's explicit
@@ -263,21 +298,20 @@ class VehicleProfile(StrictModel):
             k = DOFS.index(d)
             thrusts = zip(self.thrusters, columns, strict=True)
             force = sum(t.max_thrust * abs(c[k]) for t, c in thrusts)
-            rigid, what, unit = (
-                (ph.inertia_z, "inertia", "rad/s") if d == "yaw" else (ph.mass, "mass", "m/s")
-            )
-            mass = rigid + ph.added_mass.get(d, 0.0)
+            mass, what = self._inertia(d)
+            unit = "rad/s" if d == "yaw" else "m/s"
             lin, quad = ph.linear_damping[d], ph.quadratic_damping[d]
             top = (-lin + math.sqrt(lin * lin + 4 * quad * force)) / (2 * quad) if quad > 0 else 0.0
             rate = lin + 2 * quad * top
             if ph.dt * rate / mass >= 1.0:
+                at = f" (at its top speed, {top:.3g} {unit})" if quad > 0 else ""
                 out.append(
                     Problem(
                         ("physics", "dt"),
                         f"{ph.dt:g} s is too long for the {DOF_NAMES[d]} dynamics: its {what} "
-                        f"{mass:g} (added included) against a damping of up to {rate:.3g} (at "
-                        f"its top speed, {top:.3g} {unit}) makes the integration overshoot and "
-                        f"diverge; it needs dt < {mass / rate:.3g} s",
+                        f"{mass:g} (added included) against a damping of up to {rate:.3g}{at} "
+                        f"makes the integration overshoot and diverge; it needs dt < "
+                        f"{mass / rate:.3g} s",
                     )
                 )
         return out
