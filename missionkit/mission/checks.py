@@ -117,6 +117,11 @@ _STEERS_BY_POSITION = (
 )
 
 
+def _runs(task: Task, behavior: str) -> bool:
+    """Whether ``behavior`` is among ``task``'s active behaviors (all, unless it lists them)."""
+    return task.behaviors is None or behavior in task.behaviors
+
+
 def _undeclared(name: str, behaviors: Collection[str]) -> str:
     return f"'{name}' is not a declared behavior{did_you_mean(name, behaviors)}"
 
@@ -188,11 +193,11 @@ class _Checker:
     def active_in(self, task: Task, ref: str, path: Path) -> bool:
         """Whether the behavior of ``ref`` runs in ``task`` (a DOF learns only if it does)."""
         name = ref.rsplit(".", 1)[0]
-        if task.behaviors is None or name in task.behaviors:
+        if _runs(task, name):
             return True
         self.add(
             path,
-            f"'{name}' is not among this task's behaviors ({', '.join(task.behaviors)}): "
+            f"'{name}' is not among this task's behaviors ({', '.join(task.behaviors or ())}): "
             f"add it there, or '{ref}' never acts",
         )
         return False
@@ -547,11 +552,8 @@ class _Checker:
 
     def never_active(self) -> None:
         """A behavior that no task runs (each task lists its behaviors, none this one)."""
-        tasks = self.m.tasks
-        if any(t.behaviors is None for t in tasks):
-            return
         for k, name in enumerate(self.m.priority):
-            if name in self.m.behaviors and not any(name in (t.behaviors or ()) for t in tasks):
+            if name in self.m.behaviors and not any(_runs(t, name) for t in self.m.tasks):
                 self.warn(
                     ("priority", k),
                     f"'{name}' is in no task's behaviors: it never runs",
@@ -561,35 +563,26 @@ class _Checker:
         """A learned DOF that acts greedily before any task has learned it acts from its
         initial (random) weights: most likely a learning task is missing or comes later."""
         for name, spec in self.m.behaviors.items():
-            if not isinstance(spec, SonqlBehavior):
-                continue
-            for dof in spec.dofs:
-                ref = f"{name}.{dof}"
-                if ref in self.trained:
-                    continue
-                for i, task in enumerate(self.m.tasks):
-                    if task.behaviors is not None and name not in task.behaviors:
-                        continue
-                    mode = task.dof_mode(ref)
-                    if mode in ("learning", "adapting"):
-                        break
-                    if mode == "greedy":
-                        self.warn(
-                            ("tasks", i, "name"),
-                            f"'{ref}' acts greedily in task '{task.name}' but no task before "
-                            "learns it: it acts from its initial (random) weights (learn it "
-                            "first, make it idle here, or start the run from --weights)",
-                        )
-                        break
+            refs = [f"{name}.{dof}" for dof in spec.dofs] if isinstance(spec, SonqlBehavior) else []
+            for ref in (r for r in refs if r not in self.trained):
+                modes = (
+                    (i, task.dof_mode(ref))
+                    for i, task in enumerate(self.m.tasks)
+                    if _runs(task, name)
+                )
+                i, first = next(((i, m) for i, m in modes if m != "idle"), (0, "idle"))
+                if first == "greedy":
+                    self.warn(
+                        ("tasks", i, "name"),
+                        f"'{ref}' acts greedily in task '{self.m.tasks[i].name}' but no task "
+                        "before learns it: it acts from its initial (random) weights (learn it "
+                        "first, make it idle here, or start the run from --weights)",
+                    )
 
     def world(self) -> None:
         world = self.m.world
         hull = self.hull
-        tank = world.tank
-        room = (
-            tank.diameter if isinstance(tank, CylinderTank) else min(tank.length, tank.width),
-            tank.depth,
-        )
+        room = (2 * self.half_width(), world.tank.depth)  # across, deep
         if min(room) <= 2 * hull:
             self.add(
                 ("world", "tank"),

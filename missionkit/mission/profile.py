@@ -162,16 +162,29 @@ class VehicleProfile(StrictModel):
 
         return np.array([t.generalized_force() for t in self.thrusters], dtype=np.float64).T
 
+    def _thrust_load(
+        self, taus: npt.NDArray[np.float64]
+    ) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.bool_]]:
+        """For each column of generalized forces ``taus`` (4 x N): the largest share of a
+        thruster's maximum the pseudo-inverse allocation asks for, and whether the
+        allocation gives that force exactly (not a least-squares stand-in)."""
+        import numpy as np
+
+        b = self.allocation_matrix()
+        thrusts = np.linalg.pinv(b) @ taus
+        max_thrust = np.array([t.max_thrust for t in self.thrusters], dtype=np.float64)
+        load = (np.abs(thrusts) / max_thrust[:, None]).max(axis=0)
+        scale = max(1.0, float(np.abs(taus).max(initial=0.0)))
+        return load, np.abs(b @ thrusts - taus).max(axis=0) <= 1e-9 * scale
+
     def force_limits(self) -> dict[str, float]:
         """The largest pure force (N) or yaw moment (N m) the thrusters give in each of
         x, y, z, yaw (0: out of reach), through the pseudo-inverse allocation whose thrusts
         are scaled down together when one saturates (``sim.control.ThrustAllocator``)."""
         import numpy as np
 
-        pinv = np.linalg.pinv(self.allocation_matrix())
-        max_thrust = np.array([t.max_thrust for t in self.thrusters], dtype=np.float64)
-        peak = (np.abs(pinv) / max_thrust[:, None]).max(axis=0)
-        return {d: 1.0 / float(p) if p > 1e-12 else 0.0 for d, p in zip(DOFS, peak, strict=True)}
+        load, _ = self._thrust_load(np.eye(4))
+        return {d: 1.0 / float(x) if x > 1e-12 else 0.0 for d, x in zip(DOFS, load, strict=True)}
 
     def current_margin(self, speed: float) -> float:
         """How many times over the thrusters can cancel the drag of a horizontal current of
@@ -179,8 +192,6 @@ class VehicleProfile(StrictModel):
         current carries it away whichever way it faces)."""
         import numpy as np
 
-        b = self.allocation_matrix()
-        pinv = np.linalg.pinv(b)
         lin, quad = self.physics.linear_damping, self.physics.quadratic_damping
         heading = np.linspace(0.0, 2.0 * math.pi, 720, endpoint=False)
         # The current in the body frame at each heading, and its drag [X, Y, 0, 0].
@@ -190,10 +201,7 @@ class VehicleProfile(StrictModel):
         for k, (d, component) in enumerate(zip(axes, components, strict=True)):
             rel = speed * component
             drag[k] = (lin.get(d, 0.0) + quad.get(d, 0.0) * np.abs(rel)) * rel
-        thrusts = pinv @ drag
-        reachable = np.abs(b @ thrusts - drag).max(axis=0) <= 1e-9 * max(1.0, speed)
-        max_thrust = np.array([t.max_thrust for t in self.thrusters], dtype=np.float64)
-        load = (np.abs(thrusts) / max_thrust[:, None]).max(axis=0)
+        load, reachable = self._thrust_load(drag)
         best = load[reachable].min(initial=math.inf)
         return math.inf if best == 0.0 else float(1.0 / best)
 

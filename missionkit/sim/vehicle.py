@@ -282,7 +282,9 @@ class Vehicle:
         while done < n:
             k, stopped = _euler_steps(eta, nu, *force, *flow, self._params, near, n - done, h)
             done += k
-            if not math.isfinite(sum(eta.tolist()) + sum(nu.tolist())):
+            # Each substep moves the pose by the new velocity: a velocity that is no longer
+            # finite makes the pose so within the same substep, so the pose alone tells.
+            if not math.isfinite(sum(eta.tolist())):
                 raise SimulationDiverged(
                     f"the vehicle's state is no longer finite at t = {self.time + done * h:.6g} s "
                     f"(pose {eta.tolist()}, velocity {nu.tolist()}): its physics are too stiff "
