@@ -91,9 +91,11 @@ class TaskEnd:
 class ActiveTask:
     """One running task: its configuration and the state its end conditions look at."""
 
-    def __init__(self, task: Task, mission: Mission, start_s: float) -> None:
+    def __init__(self, task: Task, mission: Mission, start_s: float, attempt: int = 1) -> None:
         self.task = task
         self.start_s = start_s
+        #: 1 for the task's first run, 2 for its first retry, ...
+        self.attempt = attempt
         self.steps = 0
         self.seen_streak = 0
         self.lost_streak = 0
@@ -134,6 +136,13 @@ class ActiveTask:
     @property
     def name(self) -> str:
         return self.task.name
+
+    @property
+    def label(self) -> str:
+        """The name, with the attempt once the task is retried."""
+        if self.task.retries == 0:
+            return self.task.name
+        return f"{self.task.name} (attempt {self.attempt} of {self.task.retries + 1})"
 
     def elapsed(self, t: float) -> float:
         return t - self.start_s
@@ -225,6 +234,16 @@ class ActiveTask:
         if timeout is not None and self.elapsed(t) >= timeout - 1e-9:
             return TaskEnd("failure", f"timeout after {timeout:g} s")
         return None
+
+    def retry(self, end: TaskEnd) -> bool:
+        """Whether the task runs again after ending so: it failed and has retries left."""
+        return end.outcome == "failure" and self.attempt <= self.task.retries
+
+    def stops_mission(self, end: TaskEnd) -> bool:
+        """Whether the mission ends with this (last) attempt's outcome."""
+        return end.outcome != "success" and not (
+            end.outcome == "failure" and self.task.on_failure == "continue"
+        )
 
     def describe_end(self) -> str:
         """The task's end conditions, for display."""

@@ -110,10 +110,16 @@ class TaskLog:
     def __call__(self, run: MissionRun) -> None:
         for t in run.task_results[self._done :]:
             self.console.print(
-                f"{t['end_s']:8.1f} s  {t['name']}: {t['outcome']} ({t['reason']})",
+                f"{t['end_s']:8.1f} s  {_task_name(t)}: {t['outcome']} ({t['reason']})",
                 markup=False,
             )
         self._done = len(run.task_results)
+
+
+def _task_name(result: dict[str, Any]) -> str:
+    """A task's name in the summary, with its attempt when it was retried."""
+    attempt = result.get("attempt", 1)  # run directories of earlier versions have none
+    return result["name"] if attempt == 1 else f"{result['name']} #{attempt}"
 
 
 def _short(ref: str, refs: list[str]) -> str:
@@ -139,7 +145,7 @@ def summary_table(summary: dict[str, Any]) -> Group:
     for t in summary["tasks"]:
         means = " ".join(f"{_short(k, refs)} {v:+.2f}" for k, v in t.get("mean_reward", {}).items())
         tasks.add_row(
-            t["name"],
+            _task_name(t),
             Text(t["outcome"], style=_OUTCOME_STYLE.get(t["outcome"], "")),
             f"{t['start_s']:.1f} s",
             f"{t['duration_s']:.1f} s",

@@ -347,8 +347,8 @@ class MissionRun:
 
     # ------------------------------------------------------------------ tasks
 
-    def _start_task(self, index: int) -> ActiveTask:
-        task = ActiveTask(self.mission.tasks[index], self.mission, self.t)
+    def _start_task(self, index: int, attempt: int) -> ActiveTask:
+        task = ActiveTask(self.mission.tasks[index], self.mission, self.t, attempt)
         self.task = task
         self.tasks_run.append(task)
         self.coordinator = build_coordinator(
@@ -358,7 +358,7 @@ class MissionRun:
         self.layer.reset_episode()
         if self.options.realtime:
             self.layer.set_background(True)
-        self._event("task_start", task=task.name, end=task.describe_end())
+        self._event("task_start", task=task.name, attempt=attempt, end=task.describe_end())
         return task
 
     def _end_task(self, task: ActiveTask, end: TaskEnd) -> None:
@@ -366,6 +366,7 @@ class MissionRun:
             self.layer.set_background(False)
         result: dict[str, Any] = {
             "name": task.name,
+            "attempt": task.attempt,
             "outcome": end.outcome,
             "reason": end.reason,
             "start_s": round(task.start_s, 6),
@@ -379,7 +380,9 @@ class MissionRun:
         if means:
             result["mean_reward"] = means
         self.task_results.append(result)
-        self._event("task_end", task=task.name, outcome=end.outcome, reason=end.reason)
+        self._event(
+            "task_end", task=task.name, attempt=task.attempt, outcome=end.outcome, reason=end.reason
+        )
 
     def _event(self, kind: str, **fields: Any) -> None:
         if self.dir is not None:
@@ -406,7 +409,7 @@ class MissionRun:
         last = self.last_action
         action = {} if last is None else dict(zip(self.dofs, last.action.tolist(), strict=True))
         return RunStatus(
-            task=self.task.name if self.task else "-",
+            task=self.task.label if self.task else "-",
             task_end=self.task.describe_end() if self.task else "-",
             sim_time=self.t,
             wall_time=time.perf_counter() - self.wall_start,
@@ -436,12 +439,17 @@ class MissionRun:
         outcome = "success"
         try:
             for index in range(len(self.mission.tasks)):
-                task = self._start_task(index)
-                end = self._run_task(task, on_step)
-                self._end_task(task, end)
-                if on_step is not None:
-                    on_step(self)  # the display sees how the task ended
-                if end.outcome != "success":
+                attempt = 1
+                while True:
+                    task = self._start_task(index, attempt)
+                    end = self._run_task(task, on_step)
+                    self._end_task(task, end)
+                    if on_step is not None:
+                        on_step(self)  # the display sees how the task ended
+                    if not task.retry(end):
+                        break
+                    attempt += 1
+                if task.stops_mission(end):
                     outcome = end.outcome
                     break
         except BaseException as e:  # a crashed run must not leave a "success" summary

@@ -47,8 +47,8 @@ def sweep(
 
 
 def task_mean(summary: dict[str, Any], task: str, ref: str) -> float | None:
-    """The mean reward of a learned DOF during one task of a run, if it ran."""
-    for t in summary["tasks"]:
+    """The mean reward of a learned DOF during one task of a run (its last attempt), if it ran."""
+    for t in reversed(summary["tasks"]):
         if t["name"] == task:
             value = t.get("mean_reward", {}).get(ref)
             return None if value is None else float(value)

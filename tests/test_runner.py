@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import copy
 import dataclasses
+import itertools
 import json
 import re
 import threading
@@ -19,8 +20,10 @@ import yaml
 from conftest import BASE_MISSION
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
+from rich.console import Console
 
 from missionkit import runner as runner_module
+from missionkit.display import summary_table
 from missionkit.learning import SONQL
 from missionkit.mission.errors import MissionInvalid
 from missionkit.mission.loader import load_mission
@@ -136,6 +139,79 @@ def test_collision_aborts_the_mission(write_mission: Any, tmp_path: Path) -> Non
     assert any(e["event"] == "collision" for e in events)
     cols = read_telemetry(tmp_path / "run" / "telemetry.csv")
     assert int(cols["collisions"][-1]) == s["safety"]["collisions"]
+
+
+#: The vehicle turned away from the target, spun by the operator: the camera finds the
+#: target again after ~9 s, so a 3 s attempt at it fails a few times first.
+SPIN = {"teleoperate": {"at": 0.0, "duration": 60.0, "action": {"yaw": 0.5}}}
+
+
+def _find_then_hold(write_mission: Any, retries: int, on_failure: str) -> Path:
+    world = copy.deepcopy(BASE_MISSION["world"])
+    world["vehicle"]["yaw_deg"] = 180.0
+    find = {
+        "name": "find",
+        "behaviors": ["teleoperation"],
+        "events": [SPIN],
+        "until": [{"target_seen": 2}],
+        "timeout": 3,
+        "retries": retries,
+        "on_failure": on_failure,
+    }
+    return write_mission([find, {"name": "hold", "until": [{"duration": 0.6}]}], world=world)
+
+
+def test_a_failed_task_is_retried_from_its_start(write_mission: Any, tmp_path: Path) -> None:
+    path = _find_then_hold(write_mission, retries=20, on_failure="stop")
+    labels: set[str] = set()
+    run = MissionRun(load_mission(path), RunOptions(out=tmp_path / "run"))
+    result = run.run(on_step=lambda r: labels.add(r.status().task))
+    assert result.outcome == "success"
+    tasks = result.summary["tasks"]
+    *finds, hold = tasks
+    assert len(finds) > 1 and hold["name"] == "hold"
+    assert [t["attempt"] for t in finds] == list(range(1, len(finds) + 1))
+    assert all(t["outcome"] == "failure" and t["reason"] == "timeout after 3 s" for t in finds[:-1])
+    assert finds[-1]["outcome"] == "success"
+    # each attempt starts where the last ended, its clock (and its script) from zero
+    assert all(b["start_s"] == a["end_s"] for a, b in itertools.pairwise(tasks))
+    assert all(t["duration_s"] == pytest.approx(3.0) for t in finds[:-1])
+    events = [json.loads(x) for x in (tmp_path / "run" / "events.jsonl").read_text().splitlines()]
+    starts = [(e["task"], e["attempt"]) for e in events if e["event"] == "task_start"]
+    assert starts == [(t["name"], t["attempt"]) for t in tasks]
+    # what a person sees: the attempt while it runs, each attempt in the summary table
+    assert {"find (attempt 1 of 21)", f"find (attempt {len(finds)} of 21)", "hold"} <= labels
+    console = Console(record=True, width=120)
+    console.print(summary_table(result.summary))
+    rows = [line.split()[:3] for line in console.export_text().splitlines()]
+    assert ["find", "failure", "0.0"] in rows and ["find", "#2", "failure"] in rows
+
+
+@pytest.mark.parametrize(("on_failure", "outcome"), [("stop", "failure"), ("continue", "success")])
+def test_a_task_failing_every_attempt_stops_the_mission_unless_it_may_fail(
+    write_mission: Any, on_failure: str, outcome: str
+) -> None:
+    result = run_mission(load_mission(_find_then_hold(write_mission, 1, on_failure)))
+    assert result.outcome == outcome
+    assert result.exit_code == EXIT_CODES[outcome]
+    names = [(t["name"], t["attempt"], t["outcome"]) for t in result.summary["tasks"]]
+    failed = [("find", 1, "failure"), ("find", 2, "failure")]
+    assert names == (failed if on_failure == "stop" else [*failed, ("hold", 1, "success")])
+
+
+def test_an_aborted_task_is_not_retried(write_mission: Any) -> None:
+    reverse = {
+        "name": "reverse_into_wall",
+        "behaviors": ["teleoperation"],
+        "events": [{"teleoperate": {"at": 0.0, "duration": 60.0, "action": {"x": -1.0}}}],
+        "until": [{"duration": 60}],
+        "timeout": 60,
+        "retries": 3,
+        "on_failure": "continue",
+    }
+    result = run_mission(load_mission(write_mission([reverse, {"name": "never", "timeout": 1}])))
+    assert result.outcome == "aborted"
+    assert [(t["attempt"], t["outcome"]) for t in result.summary["tasks"]] == [(1, "aborted")]
 
 
 def test_a_diverging_simulation_aborts_the_mission(write_mission: Any, tmp_path: Path) -> None:

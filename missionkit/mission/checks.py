@@ -339,6 +339,14 @@ class _Checker:
                 (*path, "name"),
                 f"task '{task.name}' never ends: give it 'until' conditions or a 'timeout'",
             )
+        if task.timeout is None:  # only a timeout fails a task
+            for key in ("retries", "on_failure"):
+                if key in task.model_fields_set:
+                    self.warn(
+                        (*path, key),
+                        f"task '{task.name}' has no timeout, so it never fails: "
+                        f"'{key}' never applies",
+                    )
         if task.behaviors is not None:
             for j, name in enumerate(task.behaviors):
                 if self.declared(name, (*path, "behaviors", j)) and name not in self.m.priority:

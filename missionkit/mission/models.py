@@ -550,6 +550,19 @@ class Task(StrictModel):
         [CollisionCond(collision=True)],
         description="The task (and the mission) aborts when any of these holds.",
     )
+    retries: int = Field(
+        0,
+        ge=0,
+        description="When the task fails (its timeout), run it again from its start, up to "
+        "this many more times, as an operator would; learned DOFs keep what they learned. "
+        "An aborted task is never retried.",
+    )
+    on_failure: Literal["stop", "continue"] = Field(
+        "stop",
+        description="When the task has failed on every attempt: 'stop' ends the mission as "
+        "failed; 'continue' records the failure and goes on with the next task, and the "
+        "mission's outcome does not count it (a task that may fail).",
+    )
 
     def dof_mode(self, ref: str) -> DofMode:
         """What the sonql DOF ``behavior.dof`` does in this task (greedy unless listed)."""
