@@ -568,15 +568,16 @@ def test_physics_too_stiff_for_its_step_is_an_error(
 
 
 def test_a_velocity_gain_the_sampled_loop_cannot_take_is_an_error(blind: Path) -> None:
-    # mass 30 + 15 added, linear damping 4, at 0.1 s: kp below 4 (1 + a) / (1 - a) = 900.006
+    # mass 30 + 15 added, linear damping 4, at 0.1 s in 10 physics steps: a = (1 - 0.01 * 4
+    # / 45) ** 10, so kp below 4 (1 + a) / (1 - a) = 899.606 (900.006 with a = exp(-0.4 / 45))
     profile = write(
-        blind.parent / "vehicles" / "blind.yaml", PROFILE.replace("kp: 150.0", "kp: 901")
+        blind.parent / "vehicles" / "blind.yaml", PROFILE.replace("kp: 150.0", "kp: 900")
     )
     (got,) = problems(blind)
     assert got.path == "control.velocity.x.kp"
     assert (got.line, got.col) == (PROFILE.splitlines().index("    x: {kp: 150.0}") + 1, 13)
-    assert "unstable" in got.message and "kp must be below 900" in got.message, got.message
-    write(profile, PROFILE.replace("kp: 150.0", "kp: 899"))
+    assert "unstable" in got.message and "kp must be below 899.6" in got.message, got.message
+    write(profile, PROFILE.replace("kp: 150.0", "kp: 899.5"))
     load_mission(blind)
 
 
@@ -601,6 +602,22 @@ def test_vertical_search_and_repulsion_need_heave(blind: Path) -> None:
     )
 
 
+#: PROFILE with a heave thruster and heave controlled, no depth hold.
+HEAVE_PROFILE = (
+    PROFILE.replace("dofs: [x, yaw]", "dofs: [x, z, yaw]")
+    .replace("{x: 0.3, yaw: 0.5}", "{x: 0.3, z: 0.2, yaw: 0.5}")
+    .replace("{x: 15.0, yaw: 0.0}", "{x: 15.0, z: 15.0, yaw: 0.0}")
+    .replace("{x: 4.0, yaw: 0.3}", "{x: 4.0, z: 4.0, yaw: 0.3}")
+    .replace("{x: 24.0, yaw: 0.5}", "{x: 24.0, z: 24.0, yaw: 0.5}")
+    .replace("    yaw: {kp: 1.5}", "    z: {kp: 150.0}\n    yaw: {kp: 1.5}")
+    .replace(
+        "thrusters:\n",
+        "thrusters:\n  - {name: lift, position: [0.0, 0.0, 0.0], "
+        "direction: [0.0, 0.0, 1.0], max_thrust: 10.0}\n",
+    )
+)
+
+
 def test_hold_depth_needs_heave_and_a_depth_controller(blind: Path) -> None:
     text = blind.read_text().replace(
         "  vehicle: {position: [0.0, 0.0, 0.5]}",
@@ -612,24 +629,29 @@ def test_hold_depth_needs_heave_and_a_depth_controller(blind: Path) -> None:
     assert d.message == "vehicle 'blind' does not control DOF 'z' (heave): it controls x, yaw"
     # Heave but no depth gains: the run would have nothing to hold the depth with.
     profile = blind.parent / "vehicles" / "blind.yaml"
-    profile.write_text(
-        PROFILE.replace("dofs: [x, yaw]", "dofs: [x, z, yaw]")
-        .replace("{x: 0.3, yaw: 0.5}", "{x: 0.3, z: 0.2, yaw: 0.5}")
-        .replace("{x: 15.0, yaw: 0.0}", "{x: 15.0, z: 15.0, yaw: 0.0}")
-        .replace("{x: 4.0, yaw: 0.3}", "{x: 4.0, z: 4.0, yaw: 0.3}")
-        .replace("{x: 24.0, yaw: 0.5}", "{x: 24.0, z: 24.0, yaw: 0.5}")
-        .replace("    yaw: {kp: 1.5}", "    z: {kp: 150.0}\n    yaw: {kp: 1.5}")
-        .replace(
-            "thrusters:\n",
-            "thrusters:\n  - {name: lift, position: [0.0, 0.0, 0.0], "
-            "direction: [0.0, 0.0, 1.0], max_thrust: 10.0}\n",
-        )
-    )
+    profile.write_text(HEAVE_PROFILE)
     got = problems(blind)
     assert [(d.line, d.path) for d in got] == [(5, "world.hold_depth")], got
     assert got[0].message == (
         "vehicle 'blind' has no depth controller to hold it: give its profile control.depth gains"
     )
+
+
+def test_a_depth_hold_the_heave_loop_cannot_take_is_an_error(blind: Path) -> None:
+    """The depth gains checked on the heave loop they drive (test_sim checks the bound
+    against the simulated vehicle)."""
+    profile = blind.parent / "vehicles" / "blind.yaml"
+    text = HEAVE_PROFILE.replace(
+        "    yaw: {kp: 1.5}\n", "    yaw: {kp: 1.5}\n  depth: {kp: 40.0}\n"
+    )
+    profile.write_text(text)
+    (got,) = problems(blind)
+    assert (got.file, got.path) == (str(profile), "control.depth.kp")
+    assert (got.line, got.col) == (text.splitlines().index("  depth: {kp: 40.0}") + 1, 15)
+    assert got.message.startswith("40 makes the depth hold unstable"), got.message
+    bound = float(got.message.split("kp below ")[1])
+    profile.write_text(text.replace("kp: 40.0}", f"kp: {0.99 * bound}}}"))
+    load_mission(blind)
 
 
 def test_steering_by_position_needs_a_positioning_sensor(tmp_path: Path) -> None:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import re
 from pathlib import Path
 from typing import Any
 
@@ -311,36 +312,111 @@ def test_a_profile_too_stiff_for_its_step_diverges_where_validation_says(
 KP_X = "control__velocity__x__kp"
 
 
-def velocity_ripple(profile: VehicleProfile, dof: str) -> float:
-    """The velocity's standard deviation over the last 5 of 10 s at half its maximum
-    setpoint, relative to the setpoint (0: settled)."""
+def oscillation(profile: VehicleProfile, dof: str, holding: bool = False) -> float:
+    """How much of its swing a loop keeps from 10-20 s to 30-40 s (the velocity's standard
+    deviation in each window; < 1 settling, >= 1 growing or locked in a limit cycle), at
+    a small setpoint (5% of the maximum, where the damping is that of rest, as the check
+    assumes) or, ``holding``, holding a depth 5 mm below the start."""
     vehicle = Vehicle(profile, VehicleStart(position=[0.0, 0.0, 100.0]))
-    control = LowLevelControl(profile)
+    control = LowLevelControl(profile, 100.005 if holding else None)
     setpoint = np.zeros(len(profile.dofs))
-    setpoint[profile.dofs.index(dof)] = target = 0.5 * profile.max_velocity[dof]
+    if not holding:
+        setpoint[profile.dofs.index(dof)] = 0.05 * profile.max_velocity[dof]
     trace = []
-    for _ in range(round(10.0 / profile.control_period)):
+    for _ in range(round(40.0 / profile.control_period)):
         vehicle.step(control.step(setpoint, vehicle.nu, vehicle.eta), profile.control_period)
         trace.append(float(vehicle.nu[DOF_INDEX[dof]]))
-    return float(np.std(trace[len(trace) // 2 :])) / target
+    n, scale = len(trace), 0.05 * profile.max_velocity[dof]
+    early, late = np.std(trace[n // 4 : n // 2]) / scale, np.std(trace[3 * n // 4 :]) / scale
+    return 0.0 if late < 1e-4 else float(late / early)  # settled: what is left is rounding
 
 
-@pytest.mark.parametrize(("mass", "added"), [(22.2, 11.2), (5.0, 2.5), (2.0, 1.0)])
-def test_the_velocity_gain_bound_is_where_the_sampled_loop_starts_to_oscillate(
-    uris: VehicleProfile, mass: float, added: float
+@pytest.mark.parametrize("name", ["uris", "odin"])
+def test_the_loop_check_models_the_simulated_depth_hold_step_by_step(name: str) -> None:
+    """The linear loop the profile check judges (quadratic damping aside: it linearizes
+    about rest) is the simulated vehicle under its low-level control, period by period."""
+    from missionkit.mission import stability
+
+    profile = with_updates(load(name), physics__quadratic_damping__z=0.0)
+    v, depth = profile.control.velocity["z"], profile.control.depth
+    assert depth is not None
+    loop = np.array(
+        stability.depth_loop(
+            profile._plant("z"),
+            stability.Gains(v.kp, v.ki, v.kd),
+            stability.Gains(depth.kp, depth.ki, depth.kd),
+        )
+    )
+    vehicle = Vehicle(profile, VehicleStart(position=[0.0, 0.0, 100.0]))
+    control = LowLevelControl(profile, 100.005)
+    state = np.array([0.0, 0.0, 0.0, -0.005, 0.0])  # w, w before, integrals, depth error
+    for _ in range(50):
+        assert vehicle.nu[2] == pytest.approx(state[0], abs=1e-9)
+        assert vehicle.eta[2] - 100.005 == pytest.approx(state[3], abs=1e-9)
+        thrusts = control.step(np.zeros(len(profile.dofs)), vehicle.nu, vehicle.eta)
+        vehicle.step(thrusts, profile.control_period)
+        state = loop @ state
+
+
+def bound_in(message: str, gain: str) -> float:
+    """The bound a profile problem names on ``gain``."""
+    found = re.search(rf"\b{gain} (?:must be )?below ([-+.e0-9]+)", message)
+    assert found, message
+    return float(found.group(1).rstrip("."))
+
+
+@pytest.mark.parametrize(
+    ("case", "changes", "gain"),
+    [
+        # a lighter vehicle given URIS's gains is what the check is for
+        ("URIS surge, kp", {}, "kp"),
+        ("5 kg, kp", {"physics__mass": 5.0, "physics__added_mass__x": 2.5}, "kp"),
+        ("2 kg, kp", {"physics__mass": 2.0, "physics__added_mass__x": 1.0}, "kp"),
+        ("URIS surge, ki", {KP_X: 150.0}, "ki"),
+        ("a weak kp, ki", {KP_X: 10.0}, "ki"),
+    ],
+)
+def test_the_velocity_gain_bounds_are_where_the_sampled_loop_starts_to_oscillate(
+    uris: VehicleProfile, case: str, changes: dict[str, float], gain: str
 ) -> None:
-    """URIS's surge at other masses, its gain just under and over the bound the profile
-    check names (a smaller vehicle given URIS's gains is the case it is for)."""
-    light = with_updates(uris, physics__mass=mass, physics__added_mass__x=added)
-    gain = ("control", "velocity", "x", "kp")
-    (message,) = [p.message for p in with_updates(light, **{KP_X: 1e6}).problems()]
-    bound = float(message.split("kp must be below ")[1])
-    under = with_updates(light, **{KP_X: 0.9 * bound})
+    """The surge PI just under and over the bound the profile check names on one gain, the
+    others as they are."""
+    base = with_updates(uris, **changes)
+    key = f"control__velocity__x__{gain}"
+    (message,) = [p.message for p in with_updates(base, **{key: 1e6}).problems()]
+    bound = bound_in(message, gain)
+    under = with_updates(base, **{key: 0.9 * bound})
     assert under.problems() == []
-    assert velocity_ripple(under, "x") < 0.01
-    over = with_updates(light, **{KP_X: 1.1 * bound})
-    assert [p.path for p in over.problems()] == [gain]
-    assert velocity_ripple(over, "x") > 0.1
+    assert oscillation(under, "x") < 0.8
+    over = with_updates(base, **{key: 1.1 * bound})
+    assert [p.path for p in over.problems()] == [("control", "velocity", "x", gain)]
+    assert oscillation(over, "x") > 0.9
+
+
+@pytest.mark.parametrize("name", ["uris", "odin"])
+@pytest.mark.parametrize("heave", [1.0, 0.15])
+def test_the_depth_hold_bound_is_where_it_starts_to_oscillate(name: str, heave: float) -> None:
+    """The depth hold's gains scaled to just under and over the bound the check names, on
+    the profile's heave loop and on one of a weaker kp (``heave`` times the profile's)."""
+    profile = load(name)
+    profile = with_updates(
+        profile, control__velocity__z__kp=heave * profile.control.velocity["z"].kp
+    )
+    depth = profile.control.depth
+    assert depth is not None and profile.problems() == []
+
+    def scaled(s: float) -> VehicleProfile:
+        return with_updates(
+            profile, control__depth__kp=s * depth.kp, control__depth__ki=s * depth.ki
+        )
+
+    (message,) = [p.message for p in scaled(1e4).problems()]
+    s = bound_in(message, "kp") / depth.kp
+    assert bound_in(message, "ki") / depth.ki == pytest.approx(s, rel=1e-3)
+    assert scaled(0.9 * s).problems() == []
+    assert oscillation(scaled(0.9 * s), "z", holding=True) < 0.8
+    assert [p.path for p in scaled(1.1 * s).problems()] == [("control", "depth", "kp")]
+    assert oscillation(scaled(1.1 * s), "z", holding=True) > 0.9
 
 
 # --------------------------------------------------------------------------- tank contact

@@ -13,6 +13,7 @@ from typing import TYPE_CHECKING, Literal
 
 from pydantic import Field, field_validator
 
+from missionkit.mission import stability as st
 from missionkit.mission.base import (
     DOF_NAMES,
     DOFS,
@@ -255,36 +256,75 @@ class VehicleProfile(StrictModel):
                 )
             )
         elif not out:  # the tables are complete
-            out += self._stiffness_problems(columns)
-            out += self._loop_problems()
+            # the loops are judged as the simulator integrates them: not once it diverges
+            out += self._stiffness_problems(columns) or self._loop_problems()
         return out
 
     def _loop_problems(self) -> list[Problem]:
-        """A velocity gain the sampled loop cannot take: over one control period T the DOF
-        (mass or inertia M, linear damping d) decays by a = exp(-T d / M), so proportional
-        control moves the closed-loop pole to a - (1 - a) kp / d, which passes -1 (an
-        oscillation that grows until the thrusters saturate) once kp reaches
-        d (1 + a) / (1 - a) (2 M / T without damping). The integral and derivative terms
-        only lower that bound."""
-        ph, period = self.physics, self.control_period
+        """Gains the sampled loops cannot take (:mod:`missionkit.mission.stability`): each
+        velocity PID on its DOF, then the depth hold on the heave loop. Unstable, the loop's
+        oscillation grows until the thrusters saturate. With proportional control alone the
+        velocity loop's pole a - (1 - a) kp / d passes -1 once kp reaches d (1 + a) / (1 - a),
+        where a = exp(-T d / M) is what the DOF keeps of its velocity over a control period
+        T; the integral and derivative terms lower that bound."""
         out: list[Problem] = []
         for d in dict.fromkeys(self.dofs):
-            mass, what = self._inertia(d)
-            damping = ph.linear_damping[d]
-            a = math.exp(-period * damping / mass)
-            bound = damping * (1 + a) / (1 - a) if damping > 0 else 2 * mass / period
-            kp = self.control.velocity[d].kp
-            if kp >= bound:
-                out.append(
-                    Problem(
-                        ("control", "velocity", d, "kp"),
-                        f"{kp:g} makes the sampled {DOF_NAMES[d]} velocity loop unstable (it "
-                        f"oscillates): with {what} {mass:g} "
-                        f"(added included) and linear damping {damping:g}, at control_period "
-                        f"{period:g} s, kp must be below {bound:.4g}",
-                    )
-                )
+            out += self._velocity_loop_problems(d)
+        if not out and self.control.depth is not None and "z" in self.dofs:
+            out += self._depth_loop_problems()
         return out
+
+    def _plant(self, dof: Dof) -> st.Plant:
+        mass, _ = self._inertia(dof)
+        return st.Plant(
+            mass, self.physics.linear_damping[dof], self.control_period, self.physics.dt
+        )
+
+    def _velocity_loop_problems(self, d: Dof) -> list[Problem]:
+        plant, g = self._plant(d), self.control.velocity[d]
+        gains = st.Gains(g.kp, g.ki, g.kd)
+        if st.stable(st.velocity_loop(plant, gains)):
+            return []
+        mass, what = self._inertia(d)
+        where = (
+            f"the sampled {DOF_NAMES[d]} velocity loop unstable (it oscillates): with {what} "
+            f"{mass:g} (added included) and linear damping {plant.damping:g}, at "
+            f"control_period {plant.period:g} s"
+        )
+        s = st.largest_stable_scale(lambda s: st.velocity_loop(plant, gains.with_kp(s * g.kp)))
+        if s > 0:
+            rest = " and ".join(f"{k} {v:g}" for k, v in (("ki", g.ki), ("kd", g.kd)) if v)
+            bound = f"kp must be below {s * g.kp:.4g}" + (f" (with {rest})" if rest else "")
+            return [Problem(("control", "velocity", d, "kp"), f"{g.kp:g} makes {where}, {bound}")]
+        s = st.largest_stable_scale(
+            lambda s: st.velocity_loop(plant, gains.scaled(s).with_kp(g.kp))
+        )
+        key = "ki" if g.ki else "kd"
+        return [
+            Problem(
+                ("control", "velocity", d, key),
+                f"{getattr(g, key):g} makes {where}, with kp {g.kp:g}: "
+                + _bounds(s, g, ("ki", "kd")),
+            )
+        ]
+
+    def _depth_loop_problems(self) -> list[Problem]:
+        depth, v = self.control.depth, self.control.velocity["z"]
+        assert depth is not None
+        plant, pid = self._plant("z"), st.Gains(v.kp, v.ki, v.kd)
+        gains = st.Gains(depth.kp, depth.ki, depth.kd)
+        s = st.largest_stable_scale(lambda s: st.depth_loop(plant, pid, gains.scaled(s)))
+        if s >= 1.0:
+            return []
+        bounds = _bounds(s, depth, ("kp", "ki", "kd"))
+        return [
+            Problem(
+                ("control", "depth", "kp"),
+                f"{depth.kp:g} makes the depth hold unstable (it oscillates about the depth) on "
+                f"the heave velocity loop (control.velocity.z) at control_period "
+                f"{plant.period:g} s: {bounds}",
+            )
+        ]
 
     def _inertia(self, dof: Dof) -> tuple[float, str]:
         """What resists acceleration in ``dof``, added mass included, and its name."""
@@ -339,3 +379,9 @@ def _rank(vectors: Sequence[Sequence[float]], tol: float = 1e-9) -> int:
             rows[r] = [a - f * b for a, b in zip(rows[r], rows[rank], strict=True)]
         rank += 1
     return rank
+
+
+def _bounds(s: float, gains: PidGains, keys: Sequence[str]) -> str:
+    """'ki below 12.5, kd below 0.3': the given gains scaled by ``s`` (the same ratio)."""
+    terms = [f"{k} below {s * getattr(gains, k):.4g}" for k in keys if getattr(gains, k)]
+    return ", ".join(terms) + (" (in the same ratio)" if len(terms) > 1 else "")
