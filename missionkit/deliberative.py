@@ -20,6 +20,7 @@ from missionkit.mission.models import (
     ConvergedCond,
     ConvergedSpec,
     DofMode,
+    DoneCond,
     DurationCond,
     Mission,
     StepsCond,
@@ -46,6 +47,8 @@ class StepFacts:
     rewards: dict[str, float | None]  # "behavior.dof" -> reward this step (None: no sample)
     #: of the task's ``watched`` behaviors, those that acted (activation > 0) this step
     acting: frozenset[str] = frozenset()
+    #: of the task's ``finishing`` behaviors, those that are done (``Behavior.done``)
+    done: frozenset[str] = frozenset()
 
 
 @dataclass
@@ -126,6 +129,10 @@ class ActiveTask:
         #: The behaviors whose activity the end conditions look at (``StepFacts.acting``).
         self.watched: tuple[str, ...] = tuple(
             b for b in self.priority if any(b in above for above in self._above.values())
+        )
+        #: The behaviors whose ``done`` the end conditions look at (``StepFacts.done``).
+        self.finishing: tuple[str, ...] = tuple(
+            dict.fromkeys(c.done for c in [*task.until, *task.abort] if isinstance(c, DoneCond))
         )
         self._teleop = [e.teleoperate for e in task.events if isinstance(e, TeleopEvent)]
         self._motions = sorted(
@@ -209,6 +216,8 @@ class ActiveTask:
                 if self.lost_streak >= cond.target_lost
                 else None
             )
+        if isinstance(cond, DoneCond):
+            return f"{cond.done} done" if cond.done in facts.done else None
         if isinstance(cond, CollisionCond):
             return "collision with the tank" if facts.new_collisions > 0 else None
         if isinstance(cond, WallDistanceCond):

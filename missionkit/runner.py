@@ -301,7 +301,9 @@ class MissionRun:
         acting = (
             frozenset(b for b in watched if responses[b].activation > 0.0) if watched else _NOBODY
         )
-        facts = StepFacts(seen, new_collisions, wall, rewards, acting)
+        finishing = self.task.finishing
+        done = frozenset(b for b in finishing if self.layer[b].done) if finishing else _NOBODY
+        facts = StepFacts(seen, new_collisions, wall, rewards, acting, done)
         # 7. telemetry (only for a run directory to write it to)
         row = None if self.dir is None else self._row(obs, readings, responses, final, facts)
         return facts, row

@@ -53,6 +53,7 @@ def obs(
     eta: tuple[float, float, float, float] = (0.0, 0.0, 0.6, 0.0),
     normal: tuple[float, float] = (1.0, 0.0),
     teleop: Mapping[str, float] | None = None,
+    nu: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 0.0),
     **readings: float,
 ) -> Observation:
     base = {"wall_distance": 2.0, "target_seen": 0.0, "f_x": 0.0, "df_x": 0.0}
@@ -61,7 +62,7 @@ def obs(
         t=t,
         readings=base,
         eta=np.array(eta, dtype=float),
-        nu=np.zeros(4),
+        nu=np.array(nu, dtype=float),
         wall_normal=np.array(normal, dtype=float),
         teleop=teleop,
         dt=0.3,
@@ -185,9 +186,17 @@ def test_transit_non_holonomic_turns_toward_the_goal() -> None:
     vec(ahead, [0.6, 0.0, 0.0])
     behind = Transit("go", transit([-2.0, 0.0, 0.6]), URIS).step(obs(eta=(0, 0, 0.6, 0.1)))
     assert behind.action[0] == 0.0 and abs(behind.action[2]) == pytest.approx(1.0)
-    # Inside the tolerance it slows down: half the tolerance away, half the speed.
+    # Close to the goal it slows down: no faster than its tightest turn can still reach it
+    # (a surge of yaw_max d / 2), 0.1 m from the goal 0.025 m/s.
     near = Transit("go", transit([0.1, 0.0, 0.6], speed=0.6, tolerance=0.2), URIS).step(obs())
-    vec(near, [0.3, 0.0, 0.0])
+    top = URIS.max_velocity
+    vec(near, [0.5 * top["yaw"] * 0.1 / top["x"], 0.0, 0.0])
+    # Sliding to starboard as fast as it surges, its course is 45 degrees to starboard of
+    # its heading: a goal dead ahead by the heading lies 45 degrees to port of the course.
+    sliding = obs(nu=(0.1, 0.1, 0.0, 0.0))
+    turn = np.array([0.6 * math.cos(math.pi / 4), 0.0, -1.0])  # full yaw rate to port
+    to_goal = Transit("go", transit([2.0, 0.0, 0.6]), URIS).step(sliding)
+    vec(to_goal, list(turn / np.linalg.norm(turn)))  # an action is at most of norm 1
     # Heading matters: facing +y (psi = 90 deg) the goal at +x is to the left.
     facing_y = Transit("go", transit([2.0, 0.0, 0.6]), URIS).step(
         obs(eta=(0.0, 0.0, 0.6, math.pi / 2))

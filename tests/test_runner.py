@@ -214,6 +214,82 @@ def test_an_aborted_task_is_not_retried(write_mission: Any) -> None:
     assert [(t["attempt"], t["outcome"]) for t in result.summary["tasks"]] == [(1, "aborted")]
 
 
+def test_a_task_ends_when_its_transit_or_navigation_is_done(
+    write_mission: Any, tmp_path: Path
+) -> None:
+    behaviors = {
+        "wall_avoidance": BASE_MISSION["behaviors"]["wall_avoidance"],
+        "go": {"type": "transit", "goal": [0.5, -0.8, 0.6], "tolerance": 0.15},
+        "tour": {
+            "type": "navigation",
+            "waypoints": [[0.8, 0.6, 0.6], [-0.6, 0.6, 0.6]],
+            "tolerance": 0.15,
+        },
+    }
+    tasks = [
+        {"name": "go", "behaviors": ["wall_avoidance", "go"], "until": [{"done": "go"}]},
+        {"name": "tour", "behaviors": ["wall_avoidance", "tour"], "until": [{"done": "tour"}]},
+    ]
+    for task in tasks:
+        task["timeout"] = 120
+    path = write_mission(tasks, behaviors=behaviors, priority=["wall_avoidance", "go", "tour"])
+    result = run_mission(load_mission(path), RunOptions(out=tmp_path / "run"))
+    assert result.outcome == "success"
+    go, tour = result.summary["tasks"]
+    assert (go["reason"], tour["reason"]) == ("go done", "tour done")
+    cols = read_telemetry(tmp_path / "run" / "telemetry.csv")
+    t, x, y = (np.asarray(cols[k], dtype=float) for k in ("t", "x", "y"))
+
+    def where(at: float) -> np.ndarray:
+        i = int(np.argmin(np.abs(t - at)))
+        return np.array([x[i], y[i]])
+
+    # done at the goal, and not before: one step earlier it was still outside the tolerance
+    period = result.summary["behavior_period_s"]
+    assert np.linalg.norm(where(go["end_s"]) - [0.5, -0.8]) < 0.15 + 0.02
+    assert np.linalg.norm(where(go["end_s"] - period) - [0.5, -0.8]) > 0.15 - 0.02
+    # the tour passed its first way-point before ending at its last
+    between = (t > tour["start_s"]) & (t <= tour["end_s"])
+    xy = np.column_stack([x[between], y[between]])
+    assert np.min(np.linalg.norm(xy - [0.8, 0.6], axis=1)) < 0.15 + 0.02
+    assert np.linalg.norm(xy[-1] - [-0.6, 0.6]) < 0.15 + 0.02
+
+
+@pytest.mark.parametrize("vehicle", ["uris", "odin"])
+def test_a_transit_arrives_from_anywhere_in_the_tank(write_mission: Any, vehicle: str) -> None:
+    """Random starts, headings and goals: the vehicle reaches the goal (URIS, sliding
+    sideways when it turns, used to orbit goals when steered by its heading)."""
+    rng = np.random.default_rng(7)
+    behaviors = {"wall_avoidance": BASE_MISSION["behaviors"]["wall_avoidance"]}
+    depth = 0.6 if vehicle == "uris" else 1.0
+    took = []
+    for _ in range(8):
+        while True:
+            start, goal = rng.uniform(-1.4, 1.4, (2, 2)).round(3)
+            if np.linalg.norm(start - goal) > 0.8 and max(map(np.linalg.norm, (start, goal))) < 1.5:
+                break
+        world = copy.deepcopy(BASE_MISSION["world"])
+        if vehicle == "odin":
+            world["tank"] = {"shape": "cylinder", "diameter": 5.0, "depth": 2.0}
+            world["hold_depth"] = depth
+        heading = round(float(rng.uniform(-180, 180)), 1)
+        world["vehicle"] = {"position": [*start.tolist(), depth], "yaw_deg": heading}
+        world["target"] = {"position": [0.0, 0.0, depth - 0.3]}
+        behaviors["go"] = {"type": "transit", "goal": [*goal.tolist(), depth], "tolerance": 0.15}
+        task = {"name": "go", "behaviors": ["wall_avoidance", "go"], "until": [{"done": "go"}]}
+        path = write_mission(
+            [{**task, "timeout": 90}],
+            vehicle=vehicle,
+            world=world,
+            behaviors=behaviors,
+            priority=["wall_avoidance", "go"],
+        )
+        result = run_mission(load_mission(path))
+        assert result.outcome == "success", (start, goal, heading)
+        took.append(result.summary["tasks"][0]["duration_s"])
+    assert max(took) < 60
+
+
 def test_a_diverging_simulation_aborts_the_mission(write_mission: Any, tmp_path: Path) -> None:
     """Physics too stiff for their step (which validation rejects: the profile is changed
     after it) end the run as aborted, with the reason and everything so far on disk."""

@@ -129,6 +129,12 @@ class Behavior(ABC, Generic[SpecT]):
     def depends_on(self) -> tuple[str, ...]:
         return ()
 
+    @property
+    def done(self) -> bool:
+        """Whether it has finished what it was given, as of its last step (a task ends on
+        it with ``done``; only behaviors whose spec ``finishes`` ever are)."""
+        return False
+
     def bind(self, responses: Mapping[str, Response]) -> None:
         """Give read access to the step's responses (the layer's live mapping)."""
         self._peers = responses

@@ -188,6 +188,11 @@ class _Guided(Behavior[SpecT]):
         super().__init__(name, spec, profile, seed)
         self._holonomic = "y" in self.index
         self._use_z = "z" in self.index
+        top = profile.max_velocity
+        # steer (non-holonomic): the surge action allowed per metre to the goal, and the
+        # speed (m/s) from which the course over the ground is steered, not the heading
+        self._surge_per_m = 0.5 * top["yaw"] / top["x"] if "yaw" in top and "x" in top else 0.0
+        self._moving = 0.1 * top.get("x", 0.0)
 
     def distance(self, eta: FloatArray, goal: FloatArray) -> float:
         """Distance to ``goal`` over the axes the vehicle controls (z only if it heaves)."""
@@ -196,14 +201,22 @@ class _Guided(Behavior[SpecT]):
         return math.sqrt(dx * dx + dy * dy + dz * dz)
 
     def steer(
-        self, eta: FloatArray, goal: FloatArray, speed: float, slow_within: float
+        self, obs: Observation, goal: FloatArray, speed: float, slow_within: float
     ) -> FloatArray:
         """An action toward ``goal`` at ``speed``, slowing linearly inside ``slow_within``.
 
-        Non-holonomic: yaw ``2 beta / pi`` (clipped; ``beta`` the goal's bearing, positive
-        to starboard, also faded inside ``slow_within`` so it does not spin on the spot),
-        surge ``cos beta`` when the goal is ahead, none when it is behind.
+        Non-holonomic, it steers the course over the ground, not the heading: a sphere
+        without a keel keeps sliding the way it went when it turns (URIS's sway damping
+        takes ~8 s to stop it), and aimed by its heading alone it orbits the goal for ever.
+        ``beta`` is the goal's bearing from the course (from the heading while the vehicle
+        is nearly still), positive to starboard. Yaw ``4 beta / pi``, clipped (full rate
+        from 45 degrees; faded inside ``slow_within`` so it does not spin on the spot),
+        surge ``cos beta`` when the goal is ahead, none when it is behind, and no faster
+        than its tightest turn can still reach the goal: the circle it turns on (radius
+        surge / yaw rate) must fit the one tangent to its way through the goal, radius
+        d / (2 sin beta), which holds at every bearing up to a surge of yaw_max d / 2.
         """
+        eta = obs.eta
         dist = self.distance(eta, goal)
         if dist == 0.0:
             return np.zeros(self.n_dofs)
@@ -213,9 +226,13 @@ class _Guided(Behavior[SpecT]):
         if self._holonomic:
             return self.action({"x": m * bx, "y": m * by, "z": m * dz})
         beta = math.atan2(by, bx)
+        u, v = float(obs.nu[0]), float(obs.nu[1])
+        if math.hypot(u, v) > self._moving:
+            beta = wrap_angle(beta - math.atan2(v, u))
         h = math.hypot(bx, by)
-        yaw = max(-1.0, min(1.0, 2.0 * beta / math.pi)) * min(1.0, h / slow_within)
-        return self.action({"x": m * h * max(0.0, math.cos(beta)), "z": m * dz, "yaw": yaw})
+        yaw = max(-1.0, min(1.0, 4.0 * beta / math.pi)) * min(1.0, h / slow_within)
+        surge = min(m * h * max(0.0, math.cos(beta)), self._surge_per_m * h)
+        return self.action({"x": surge, "z": m * dz, "yaw": yaw})
 
 
 class Transit(_Guided[models.TransitBehavior]):
@@ -223,12 +240,27 @@ class Transit(_Guided[models.TransitBehavior]):
 
     Spec = models.TransitBehavior
 
+    def __init__(
+        self, name: str, spec: models.TransitBehavior, profile: VehicleProfile, seed: int = 0
+    ) -> None:
+        super().__init__(name, spec, profile, seed)
+        self._goal = np.asarray(spec.goal, dtype=np.float64)
+        self._arrived = False
+
+    def reset(self) -> None:
+        self._arrived = False
+
+    @property
+    def done(self) -> bool:
+        return self._arrived
+
     def step(self, obs: Observation) -> Response:
-        a = rule_activation(self.spec.activation.when, obs.readings)
+        s = self.spec
+        self._arrived = self.distance(obs.eta, self._goal) < s.tolerance
+        a = rule_activation(s.activation.when, obs.readings)
         if a == 0.0:
             return Response.inactive(self.n_dofs)
-        goal = np.asarray(self.spec.goal, dtype=np.float64)
-        return Response(a, self.steer(obs.eta, goal, self.spec.speed, self.spec.tolerance))
+        return Response(a, self.steer(obs, self._goal, s.speed, s.tolerance))
 
 
 class Hover(_Guided[models.HoverBehavior]):
@@ -254,7 +286,7 @@ class Hover(_Guided[models.HoverBehavior]):
         a = rule_activation(self.spec.activation.when, obs.readings)
         if a == 0.0:
             return Response.inactive(self.n_dofs)
-        return Response(a, self.steer(obs.eta, self.hold, 1.0, 1.0 / self.spec.gain))
+        return Response(a, self.steer(obs, self.hold, 1.0, 1.0 / self.spec.gain))
 
 
 class Stroll(_Guided[models.StrollBehavior]):
@@ -287,7 +319,7 @@ class Stroll(_Guided[models.StrollBehavior]):
         goal = np.array(
             [obs.eta[0] + math.cos(self.heading), obs.eta[1] + math.sin(self.heading), obs.eta[2]]
         )
-        return Response(a, self.steer(obs.eta, goal, self.spec.speed, 1.0))
+        return Response(a, self.steer(obs, goal, self.spec.speed, 1.0))
 
 
 class Navigation(_Guided[models.NavigationBehavior]):
@@ -308,6 +340,10 @@ class Navigation(_Guided[models.NavigationBehavior]):
         self.waypoint = 0
         self.finished = False
 
+    @property
+    def done(self) -> bool:
+        return self.finished
+
     def step(self, obs: Observation) -> Response:
         s = self.spec
         if not self.finished and self.distance(obs.eta, self._points[self.waypoint]) < s.tolerance:
@@ -320,4 +356,4 @@ class Navigation(_Guided[models.NavigationBehavior]):
         a = rule_activation(self.spec.activation.when, obs.readings)
         if a == 0.0:
             return Response.inactive(self.n_dofs)
-        return Response(a, self.steer(obs.eta, self._points[self.waypoint], s.speed, s.tolerance))
+        return Response(a, self.steer(obs, self._points[self.waypoint], s.speed, s.tolerance))

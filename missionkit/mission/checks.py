@@ -16,6 +16,7 @@ from pydantic import BaseModel
 
 from missionkit.mission.base import DOF_NAMES, Dof, Path, Problem, did_you_mean
 from missionkit.mission.models import (
+    BUILTIN_BEHAVIORS,
     Activation,
     ApproachMotion,
     BoxTank,
@@ -23,6 +24,7 @@ from missionkit.mission.models import (
     CircleRegion,
     ConvergedCond,
     CylinderTank,
+    DoneCond,
     DurationCond,
     HoverBehavior,
     IntervalRegion,
@@ -385,6 +387,8 @@ class _Checker:
                     self.camera("target_seen", (*at, "target_seen"))
                 elif isinstance(cond, TargetLostCond):
                     self.camera("target_lost", (*at, "target_lost"))
+                elif isinstance(cond, DoneCond):
+                    self.finisher(task, cond.done, (*at, "done"))
         if task.timeout is not None:
             for j, cond in enumerate(task.until):
                 self.reachable(cond, task.timeout, (*path, "until", j))
@@ -411,6 +415,20 @@ class _Checker:
                 self.teleop((*path, "events", j, "teleoperate"), event.teleoperate)
             elif isinstance(event, TargetMotionEvent):
                 self.motion((*path, "events", j, "target_motion"), event.target_motion)
+
+    def finisher(self, task: Task, name: str, path: Path) -> None:
+        """The behavior of a ``done`` condition: declared, able to finish, run by the task."""
+        if not self.declared(name, path):
+            return
+        spec = self.m.behaviors[name]
+        if not getattr(type(spec), "finishes", False):  # plug-in specs may not say
+            kinds = ", ".join(t for t, cls in BUILTIN_BEHAVIORS.items() if cls.finishes)
+            kind = getattr(spec, "type", type(spec).__name__)
+            self.add(path, f"'{name}' is a {kind} behavior: it is never done ({kinds} are)")
+        elif isinstance(spec, NavigationBehavior) and spec.loop:
+            self.add(path, f"'{name}' loops over its way-points: it is never done")
+        elif not _runs(task, name) or name not in self.m.priority:
+            self.add(path, f"'{name}' does not run in this task: it is never done")
 
     def threshold(self, cond: ConvergedCond, path: Path) -> None:
         """A convergence threshold above the DOF's best reward can never be reached."""

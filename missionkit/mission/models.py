@@ -7,7 +7,7 @@ live in :mod:`missionkit.mission.checks`, which reports each at its own path.
 
 from __future__ import annotations
 
-from typing import Annotated, Any, Literal
+from typing import Annotated, Any, ClassVar, Literal
 
 from pydantic import Discriminator, Field, Tag
 
@@ -246,6 +246,10 @@ class SonqlDof(StrictModel):
 class BehaviorBase(StrictModel):
     description: str = ""
 
+    #: Whether the behavior can finish what it is given (a transit at its goal), so that a
+    #: task can end on it (the ``done`` condition); its ``Behavior.done`` says when.
+    finishes: ClassVar[bool] = False
+
 
 class SonqlBehavior(BehaviorBase):
     """A learned behavior: one SONQL learner per DOF (the papers' target following)."""
@@ -301,8 +305,9 @@ class RecoveryBehavior(BehaviorBase):
 
 
 class TransitBehavior(BehaviorBase):
-    """Go to a point."""
+    """Go to a point (done once within ``tolerance`` of it)."""
 
+    finishes: ClassVar[bool] = True
     type: Literal["transit"]
     goal: Vec3
     tolerance: PosFloat = 0.2
@@ -329,8 +334,9 @@ class StrollBehavior(BehaviorBase):
 
 
 class NavigationBehavior(BehaviorBase):
-    """A sequence of way-points, each reached by transit."""
+    """A sequence of way-points, each reached by transit (done at the last, unless it loops)."""
 
+    finishes: ClassVar[bool] = True
     type: Literal["navigation"]
     waypoints: list[Vec3] = Field(min_length=1)
     tolerance: PosFloat = 0.2
@@ -443,6 +449,13 @@ class CollisionCond(StrictModel):
     collision: Literal[True]
 
 
+class DoneCond(StrictModel):
+    """Holds once the named behavior has finished (a transit at its goal, a navigation at
+    its last way-point)."""
+
+    done: Name
+
+
 class WallDistanceCond(StrictModel):
     """Holds while the vehicle is closer than this to the nearest wall (m)."""
 
@@ -457,6 +470,7 @@ _COND_KEYS: dict[str, type[StrictModel]] = {
     "target_lost": TargetLostCond,
     "collision": CollisionCond,
     "wall_distance_below": WallDistanceCond,
+    "done": DoneCond,
 }
 
 
@@ -477,7 +491,8 @@ Condition = Annotated[
     | Annotated[TargetSeenCond, Tag("target_seen")]
     | Annotated[TargetLostCond, Tag("target_lost")]
     | Annotated[CollisionCond, Tag("collision")]
-    | Annotated[WallDistanceCond, Tag("wall_distance_below")],
+    | Annotated[WallDistanceCond, Tag("wall_distance_below")]
+    | Annotated[DoneCond, Tag("done")],
     Discriminator(
         _cond_kind,
         custom_error_type="condition",
