@@ -186,11 +186,12 @@ def test_transit_non_holonomic_turns_toward_the_goal() -> None:
     vec(ahead, [0.6, 0.0, 0.0])
     behind = Transit("go", transit([-2.0, 0.0, 0.6]), URIS).step(obs(eta=(0, 0, 0.6, 0.1)))
     assert behind.action[0] == 0.0 and abs(behind.action[2]) == pytest.approx(1.0)
-    # Close to the goal it slows down: no faster than its tightest turn can still reach it
-    # (a surge of yaw_max d / 2), 0.1 m from the goal 0.025 m/s.
+    # Close to the goal it slows down: no faster than its tightest turn can still reach it,
+    # a surge of yaw_max d / 2 of the yaw rate it may use (half of it, halfway into the
+    # tolerance): 0.1 m from the goal, 0.0125 m/s.
     near = Transit("go", transit([0.1, 0.0, 0.6], speed=0.6, tolerance=0.2), URIS).step(obs())
     top = URIS.max_velocity
-    vec(near, [0.5 * top["yaw"] * 0.1 / top["x"], 0.0, 0.0])
+    vec(near, [0.5 * (0.5 * top["yaw"]) * 0.1 / top["x"], 0.0, 0.0])
     # Sliding to starboard as fast as it surges, its course is 45 degrees to starboard of
     # its heading: a goal dead ahead by the heading lies 45 degrees to port of the course.
     sliding = obs(nu=(0.1, 0.1, 0.0, 0.0))

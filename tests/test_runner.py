@@ -290,6 +290,26 @@ def test_a_transit_arrives_from_anywhere_in_the_tank(write_mission: Any, vehicle
     assert max(took) < 60
 
 
+def test_a_non_holonomic_hover_closes_in_on_its_point(write_mission: Any, tmp_path: Path) -> None:
+    """URIS cannot hold a point the way ODIN can (it has no sway and does not reverse to
+    steer), but it closes in on it rather than circling it (it circled at ~1.1 m)."""
+    world = copy.deepcopy(BASE_MISSION["world"])
+    world["vehicle"] = {"position": [-0.5, 0.3, 0.6], "yaw_deg": 120.0}
+    behaviors = {
+        "wall_avoidance": BASE_MISSION["behaviors"]["wall_avoidance"],
+        "hold": {"type": "hover", "position": [0.3, -0.2, 0.6]},
+    }
+    task = {"name": "hold", "behaviors": ["wall_avoidance", "hold"], "until": [{"duration": 90}]}
+    path = write_mission(
+        [task], world=world, behaviors=behaviors, priority=["wall_avoidance", "hold"]
+    )
+    run_mission(load_mission(path), RunOptions(out=tmp_path / "run"))
+    cols = read_telemetry(tmp_path / "run" / "telemetry.csv")
+    x, y = (np.asarray(cols[k], dtype=float) for k in ("x", "y"))
+    off = np.hypot(x - 0.3, y + 0.2)
+    assert off[0] > 0.9 and np.max(off[-100:]) < 0.15 and off[-1] < off[-100]
+
+
 def test_a_diverging_simulation_aborts_the_mission(write_mission: Any, tmp_path: Path) -> None:
     """Physics too stiff for their step (which validation rejects: the profile is changed
     after it) end the run as aborted, with the reason and everything so far on disk."""

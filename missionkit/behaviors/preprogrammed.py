@@ -214,7 +214,8 @@ class _Guided(Behavior[SpecT]):
         surge ``cos beta`` when the goal is ahead, none when it is behind, and no faster
         than its tightest turn can still reach the goal: the circle it turns on (radius
         surge / yaw rate) must fit the one tangent to its way through the goal, radius
-        d / (2 sin beta), which holds at every bearing up to a surge of yaw_max d / 2.
+        d / (2 sin beta), which holds at every bearing up to a surge of yaw_max d / 2 (of
+        the yaw rate it may use: less inside ``slow_within``).
         """
         eta = obs.eta
         dist = self.distance(eta, goal)
@@ -230,8 +231,9 @@ class _Guided(Behavior[SpecT]):
         if math.hypot(u, v) > self._moving:
             beta = wrap_angle(beta - math.atan2(v, u))
         h = math.hypot(bx, by)
-        yaw = max(-1.0, min(1.0, 4.0 * beta / math.pi)) * min(1.0, h / slow_within)
-        surge = min(m * h * max(0.0, math.cos(beta)), self._surge_per_m * h)
+        turn = min(1.0, h / slow_within)  # the share of its yaw rate it may use
+        yaw = max(-1.0, min(1.0, 4.0 * beta / math.pi)) * turn
+        surge = min(m * h * max(0.0, math.cos(beta)), self._surge_per_m * turn * h)
         return self.action({"x": surge, "z": m * dz, "yaw": yaw})
 
 
