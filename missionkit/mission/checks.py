@@ -124,6 +124,21 @@ def _runs(task: Task, behavior: str) -> bool:
     return task.behaviors is None or behavior in task.behaviors
 
 
+def _goals(spec: BaseModel) -> list[tuple[Path, str, Sequence[float], float]]:
+    """The points a guided behavior steers to: (path in the spec, what, point, how close
+    it has to come)."""
+    if isinstance(spec, TransitBehavior):
+        return [(("goal",), "the goal", spec.goal, spec.tolerance)]
+    if isinstance(spec, NavigationBehavior):
+        return [
+            (("waypoints", k), f"way-point {k}", p, spec.tolerance)
+            for k, p in enumerate(spec.waypoints)
+        ]
+    if isinstance(spec, HoverBehavior) and spec.position is not None:
+        return [(("position",), "the position to hold", spec.position, 0.0)]
+    return []
+
+
 def _undeclared(name: str, behaviors: Collection[str]) -> str:
     return f"'{name}' is not a declared behavior{did_you_mean(name, behaviors)}"
 
@@ -254,6 +269,8 @@ class _Checker:
                 f"a {spec.type} behavior steers by the vehicle's position in the tank, and "
                 f"vehicle '{self.p.name}' has no positioning sensor",
             )
+        for at, what, point, tolerance in _goals(spec):
+            self.goal((*path, *at), what, point, tolerance)
         if isinstance(spec, RecoveryBehavior) and spec.heave_amplitude > 0:
             self.controlled("z", (*path, "heave_amplitude"))
         if isinstance(spec, RepulsionBehavior):
@@ -277,6 +294,28 @@ class _Checker:
             for dof, learned in spec.dofs.items():
                 self.controlled(dof, (*path, "dofs", dof))
                 self.sonql_dof((*path, "dofs", dof), learned)
+
+    def goal(self, path: Path, what: str, point: Sequence[float], tolerance: float) -> None:
+        """A point a guided behavior steers to: one its hull can come within ``tolerance``
+        of, and at the depth the depth hold keeps (it steers in depth too, but the hold has
+        the heave)."""
+        margin = max(0.0, self.hull - tolerance)
+        reason = self.outside(point, margin)
+        if reason is not None:
+            within = f", less the tolerance {_g(tolerance)} m" if tolerance else ""
+            self.add(
+                path,
+                f"{what} {_vec(point)} is out of the vehicle's reach: {reason} (its hull keeps "
+                f"its center {_g(self.hull)} m from the tank's sides{within})",
+            )
+        hold = self.m.world.hold_depth
+        if hold is not None and "z" in self.p.dofs and abs(point[2] - hold) > tolerance + 1e-9:
+            never = f"comes within {_g(tolerance)} m of it" if tolerance else "gets there"
+            self.warn(
+                path,
+                f"{what} is at a depth of {_g(point[2])} m, and world.hold_depth keeps the "
+                f"vehicle at {_g(hold)} m: it never {never}",
+            )
 
     def sonql_dof(self, path: Path, spec: SonqlDof) -> None:
         for k, name in enumerate(spec.state):
