@@ -17,6 +17,7 @@ from missionkit.sweep import run_seed, task_mean
 from missionkit.telemetry import read_telemetry
 
 MISSIONS = Path(__file__).resolve().parent.parent / "missions"
+EXAMPLES = sorted((MISSIONS.parent / "examples").glob("*.yaml"))
 PAPER_ITERATIONS = 350  # 000 §IV: URIS X in 350 iterations, yaw in 200; ODIN under 350
 
 
@@ -90,3 +91,23 @@ def test_odin_follow_learns_x_y_and_z(seed: int) -> None:
         mean = task_mean(s, "follow", ref)
         assert mean is not None and mean >= 0.7, (ref, mean)
     assert s["safety"]["collisions"] == 0
+
+
+@pytest.mark.parametrize("path", EXAMPLES, ids=lambda p: p.stem)
+def test_each_example_validates_cleanly_and_runs_to_success(path: Path) -> None:
+    loaded = load_mission(path)
+    assert loaded.warnings == ()
+    s = MissionRun(loaded, RunOptions()).run().summary
+    assert s["outcome"] == "success", s["tasks"]
+    assert [t["name"] for t in s["tasks"]] == [t.name for t in loaded.mission.tasks]
+    assert s["safety"]["collisions"] == 0
+
+
+def test_the_tour_example_ends_its_tasks_where_it_says() -> None:
+    s = run_seed(str(MISSIONS.parent / "examples" / "uris_tour.yaml"), 0)
+    reasons = {t["name"]: t["reason"] for t in s["tasks"]}
+    assert reasons["go_to_start"] == "go_to_start done"
+    assert reasons["tour"] == "tour done"
+    assert reasons["learn_yaw"].startswith("target_following.yaw converged")
+    mean = task_mean(s, "watch", "target_following.yaw")
+    assert mean is not None and mean >= 0.7
