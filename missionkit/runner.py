@@ -8,6 +8,7 @@ sensors -> behaviors -> coordinator -> low-level control -> vehicle -> world.
 
 from __future__ import annotations
 
+import itertools
 import math
 import threading
 import time
@@ -441,8 +442,7 @@ class MissionRun:
         outcome = "success"
         try:
             for index in range(len(self.mission.tasks)):
-                attempt = 1
-                while True:
+                for attempt in itertools.count(1):
                     task = self._start_task(index, attempt)
                     end = self._run_task(task, on_step)
                     self._end_task(task, end)
@@ -450,7 +450,6 @@ class MissionRun:
                         on_step(self)  # the display sees how the task ended
                     if not task.retry(end):
                         break
-                    attempt += 1
                 if task.stops_mission(end):
                     outcome = end.outcome
                     break

@@ -265,8 +265,8 @@ class VehicleProfile(StrictModel):
         velocity PID on its DOF, then the depth hold on the heave loop. Unstable, the loop's
         oscillation grows until the thrusters saturate. With proportional control alone the
         velocity loop's pole a - (1 - a) kp / d passes -1 once kp reaches d (1 + a) / (1 - a),
-        where a = exp(-T d / M) is what the DOF keeps of its velocity over a control period
-        T; the integral and derivative terms lower that bound."""
+        where a is what the DOF keeps of its velocity over a control period T (exp(-T d / M)
+        as the physics step goes to 0); the integral and derivative terms lower that bound."""
         out: list[Problem] = []
         for d in dict.fromkeys(self.dofs):
             out += self._velocity_loop_problems(d)
