@@ -12,7 +12,7 @@ import contextlib
 import io
 import json
 import sys
-from collections.abc import Collection
+from collections.abc import Collection, Iterator
 from enum import StrEnum
 from pathlib import Path
 from typing import TYPE_CHECKING, Annotated, Any
@@ -346,6 +346,145 @@ def run(
     if not quiet:
         _print_summary(result.summary, target)
     raise typer.Exit(result.exit_code)
+
+
+def parse_seeds(text: str) -> list[int]:
+    """'0-15', '3,7,9', '0-9,100-109': the seeds a sweep runs (ValueError if malformed)."""
+    seeds: list[int] = []
+    for part in text.split(","):
+        lo, dash, hi = part.strip().partition("-")
+        if not lo.isdigit() or (dash and not hi.isdigit()):
+            raise ValueError(f"'{part.strip()}' is not a seed or a range of seeds like 0-15")
+        first, last = int(lo), int(hi) if dash else int(lo)
+        if last < first:
+            raise ValueError(f"'{part.strip()}' is an empty range")
+        seeds += range(first, last + 1)
+    return list(dict.fromkeys(seeds))
+
+
+@app.command()
+def sweep(
+    file: Annotated[str, typer.Argument(metavar="FILE", help="Mission file.")],
+    seeds_text: Annotated[
+        str, typer.Option("--seeds", metavar="SEEDS", help="Seeds: 0-15, 3,7,9 or 0-9,100-109.")
+    ] = "0-15",
+    workers: Annotated[
+        int | None,
+        typer.Option("--workers", min=1, help="Processes (default: one per CPU)."),
+    ] = None,
+    focus: Annotated[
+        str | None,
+        typer.Option(
+            "--focus",
+            metavar="TASK",
+            help="The task whose mean rewards show the learned policies at work "
+            "(default: the last).",
+        ),
+    ] = None,
+    out_dir: Annotated[
+        Path | None,
+        typer.Option(
+            "--out",
+            metavar="DIR",
+            help="Where the summaries go (default runs/<mission>-sweep-<time>).",
+        ),
+    ] = None,
+    overrides: SetOption = None,
+    output_format: Annotated[
+        Format, typer.Option("--format", help="text (a table) or json (the report's rows).")
+    ] = Format.text,
+    quiet: Annotated[bool, typer.Option("--quiet", help="No progress display.")] = False,
+) -> None:
+    """Run a mission once per seed on a process pool and report across the seeds (exit 0
+    when every run succeeds, 1 when one did not, 130 interrupted)."""
+    import os
+
+    try:
+        seeds = parse_seeds(seeds_text)
+    except ValueError as e:
+        print_plain(f"--seeds: {e}", err)
+        raise typer.Exit(EXIT_INVALID) from None
+    loaded = _load_or_exit(file, overrides)
+    tasks = [t.name for t in loaded.mission.tasks]
+    focus = tasks[-1] if focus is None else focus
+    if focus not in tasks:
+        print_plain(
+            f"--focus: the mission has no task '{focus}' (its tasks: {', '.join(tasks)})", err
+        )
+        raise typer.Exit(EXIT_INVALID)
+    from missionkit.runner import default_run_dir
+    from missionkit.sweep import failing, iter_sweep, report
+
+    target = out_dir if out_dir is not None else default_run_dir(f"{loaded.mission.name}-sweep")
+    try:
+        target.mkdir(parents=True, exist_ok=False)
+    except FileExistsError:
+        print_plain(f"--out: {target} already exists; a sweep never overwrites one", err)
+        raise typer.Exit(EXIT_INVALID) from None
+    except OSError as e:
+        print_plain(f"--out: cannot create {target}: {e.strerror or e}", err)
+        raise typer.Exit(EXIT_INVALID) from None
+    runs: list[dict[str, Any]] = []
+    interrupted = False
+    progress = contextlib.nullcontext() if quiet else out.status("")
+    summaries = (target / "summaries.jsonl").open("w", encoding="utf-8")
+    with summaries, progress as status, _sigterm_interrupts():
+        try:
+            for summary in iter_sweep(file, seeds, overrides or (), workers or os.cpu_count() or 1):
+                runs.append(summary)
+                summaries.write(json.dumps(summary) + "\n")
+                summaries.flush()  # a run done is a run kept, whatever comes next
+                if status is not None:
+                    bad = sum(r["outcome"] != "success" for r in runs)
+                    status.update(f"{len(runs)}/{len(seeds)} seeds run, {bad} did not succeed")
+        except KeyboardInterrupt:
+            interrupted = True
+    rows = report(runs, focus)
+    doc = {"mission": loaded.mission.name, "seeds": [r["seed"] for r in runs], "focus": focus}
+    doc |= {"interrupted": interrupted, "report": dict(rows), "failing": failing(runs, focus)}
+    (target / "report.json").write_text(json.dumps(doc, indent=1) + "\n", encoding="utf-8")
+    if output_format is Format.json:
+        print_plain(json.dumps(doc, indent=1))
+    else:
+        _print_sweep(doc, file, target)
+    if interrupted:
+        raise typer.Exit(130)
+    raise typer.Exit(0 if all(r["outcome"] == "success" for r in runs) else 1)
+
+
+@contextlib.contextmanager
+def _sigterm_interrupts() -> Iterator[None]:
+    """SIGTERM stops a sweep as Ctrl-C does (the runs done are kept and reported)."""
+    import signal
+
+    def interrupt(signum: int, frame: object) -> None:
+        raise KeyboardInterrupt
+
+    previous = signal.signal(signal.SIGTERM, interrupt)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
+def _print_sweep(doc: dict[str, Any], file: str, target: Path) -> None:
+    from rich import box
+    from rich.table import Table
+
+    seeds = doc["seeds"]
+    span = f"{len(seeds)} seeds" + (" (interrupted)" if doc["interrupted"] else "")
+    table = Table(title=f"{doc['mission']}: {span}", title_justify="left", box=box.SIMPLE_HEAD)
+    table.add_column("measure", no_wrap=True)
+    table.add_column("value", overflow="fold")
+    for measure, value in doc["report"].items():
+        table.add_row(escape(measure), escape(value))
+    out.print(table)
+    for line in doc["failing"][:20]:
+        seed = line.split(":", 1)[0].removeprefix("seed ")
+        out.print(f"{escape(line)}   [dim]missionkit run {escape(file)} --seed {seed}[/dim]")
+    if len(doc["failing"]) > 20:
+        out.print(f"... and {len(doc['failing']) - 20} more (report.json)")
+    out.print(f"summaries: {escape(str(target / 'summaries.jsonl'))}")
 
 
 @app.command()

@@ -2,17 +2,26 @@
 
 Runs go to a process pool; each worker loads the mission itself (a path and overrides
 pickle, models need not), so the same call serves a laptop's cores today and a cluster's
-workers later.
+workers later. :func:`report` condenses the summaries into what a person compares across
+seeds (the ``missionkit sweep`` table, ``benchmarks/reproduce.py``'s markdown).
 """
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Sequence
+import collections
+import signal
+import statistics
+from collections.abc import Iterable, Iterator, Sequence
 from concurrent.futures import ProcessPoolExecutor
 from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:
     from missionkit.mission.loader import LoadedMission
+
+#: The papers' bar for a learned DOF (000 §IV: X in 350 iterations, yaw in 200) and for
+#: following afterwards (the mean reward the issue asks of the learned policies).
+WITHIN_ITERATIONS = 350
+GOOD_MEAN_REWARD = 0.7
 
 
 def run_seed(path: str, seed: int, overrides: Sequence[str] = ()) -> dict[str, Any]:
@@ -28,10 +37,17 @@ def _summary(loaded: LoadedMission, seed: int) -> dict[str, Any]:
     return MissionRun(loaded, RunOptions(seed=seed)).run().summary
 
 
-def sweep(
+def _ignore_sigint() -> None:
+    """Workers leave Ctrl-C to the parent, which stops the sweep between runs."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+def iter_sweep(
     path: str, seeds: Iterable[int], overrides: Sequence[str] = (), workers: int = 1
-) -> list[dict[str, Any]]:
-    """Summaries of one run per seed, in seed order; ``workers > 1`` uses processes.
+) -> Iterator[dict[str, Any]]:
+    """Summaries of one run per seed, in seed order, each as soon as it and those before
+    it are done; ``workers > 1`` uses processes. Closing the iterator (or Ctrl-C in the
+    parent) cancels the runs not started.
 
     The mission is loaded here first, so that an invalid one (or override) raises
     :class:`~missionkit.mission.errors.MissionInvalid` before any run starts.
@@ -41,9 +57,23 @@ def sweep(
     seeds = list(seeds)
     loaded = load_mission(path, overrides)
     if workers <= 1:
-        return [_summary(loaded, s) for s in seeds]
-    with ProcessPoolExecutor(workers) as pool:
-        return list(pool.map(run_seed, [path] * len(seeds), seeds, [tuple(overrides)] * len(seeds)))
+        for s in seeds:
+            yield _summary(loaded, s)
+        return
+    pool = ProcessPoolExecutor(workers, initializer=_ignore_sigint)
+    try:
+        futures = [pool.submit(run_seed, path, s, tuple(overrides)) for s in seeds]
+        for future in futures:
+            yield future.result()
+    finally:
+        pool.shutdown(wait=True, cancel_futures=True)
+
+
+def sweep(
+    path: str, seeds: Iterable[int], overrides: Sequence[str] = (), workers: int = 1
+) -> list[dict[str, Any]]:
+    """Summaries of one run per seed, in seed order (:func:`iter_sweep`, all of them)."""
+    return list(iter_sweep(path, seeds, overrides, workers))
 
 
 def task_mean(summary: dict[str, Any], task: str, ref: str) -> float | None:
@@ -53,3 +83,83 @@ def task_mean(summary: dict[str, Any], task: str, ref: str) -> float | None:
             value = t.get("mean_reward", {}).get(ref)
             return None if value is None else float(value)
     return None
+
+
+def _stats(values: Sequence[float]) -> str:
+    return f"median {statistics.median(values):.0f}, max {max(values):.0f}" if values else "-"
+
+
+def report(runs: Sequence[dict[str, Any]], focus: str | None = None) -> list[tuple[str, str]]:
+    """(measure, value) rows over the runs of one mission: outcomes, each learned DOF's
+    iterations to converge and mean reward in the ``focus`` task (where the learned policy
+    is put to work), safety and speed."""
+    n = len(runs)
+    if not n:
+        return [("runs", "0")]
+    rows = [("missions that succeed", f"{sum(r['outcome'] == 'success' for r in runs)}/{n}")]
+    ended = collections.Counter(
+        f"{t['name']} ({t['outcome']})"
+        for r in runs
+        for t in r["tasks"]
+        if t["outcome"] != "success"
+    )
+    if ended:
+        failed = ", ".join(f"{k}: {v}" for k, v in sorted(ended.items()))
+        rows.append(("tasks that did not succeed", failed))
+    for ref in runs[0]["learning"]:
+        its = [r["learning"][ref]["iterations_to_converge"] for r in runs]
+        conv = [i for i in its if i is not None]
+        within = sum(i <= WITHIN_ITERATIONS for i in conv)
+        rows.append(
+            (
+                f"{ref}: converged (mean20 >= 0.8)",
+                f"{len(conv)}/{n}, within {WITHIN_ITERATIONS} iterations {within}/{n}; "
+                f"{_stats(conv)}",
+            )
+        )
+        if focus is None:
+            continue
+        means = [m for r in runs if (m := task_mean(r, focus, ref)) is not None]
+        if means:
+            good = sum(m >= GOOD_MEAN_REWARD for m in means)
+            rows.append(
+                (
+                    f"{ref}: mean reward in {focus}",
+                    f"median {statistics.median(means):.2f}, >= {GOOD_MEAN_REWARD} in "
+                    f"{good}/{len(means)}",
+                )
+            )
+    walls = [w for r in runs if (w := r["safety"]["min_wall_distance_m"]) is not None]
+    if walls:
+        rows.append(("minimum wall distance", f"{min(walls):.3f} m"))
+    in_focus = [
+        t["min_wall_distance_m"]
+        for r in runs
+        for t in r["tasks"]
+        if t["name"] == focus and t.get("min_wall_distance_m") is not None
+    ]
+    if in_focus:
+        rows.append((f"minimum wall distance in {focus}", f"{min(in_focus):.3f} m"))
+    rows.append(("collisions", str(sum(r["safety"]["collisions"] for r in runs))))
+    rtf = [r["real_time_factor"] for r in runs if r.get("real_time_factor")]
+    if rtf:
+        rows.append(("real-time factor (learning on)", f"median {statistics.median(rtf):.0f}x"))
+    return rows
+
+
+def failing(runs: Sequence[dict[str, Any]], focus: str | None = None) -> list[str]:
+    """One line per run that did not succeed, or whose learned DOFs followed poorly in the
+    ``focus`` task: what to look at first."""
+    lines = []
+    for r in runs:
+        bad = [f"{t['name']} {t['outcome']}" for t in r["tasks"] if t["outcome"] != "success"]
+        if focus is not None:
+            for ref in r["learning"]:
+                m = task_mean(r, focus, ref)
+                if m is not None and m < GOOD_MEAN_REWARD:
+                    bad.append(f"{ref} mean reward {m:.2f} in {focus}")
+        if bad or r["outcome"] != "success":
+            lines.append(
+                f"seed {r['seed']}: {r['outcome']}" + (f" ({'; '.join(bad)})" if bad else "")
+            )
+    return lines

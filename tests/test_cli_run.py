@@ -353,18 +353,26 @@ def test_abort_condition_aborts_the_mission(write_mission: Any, tmp_path: Path) 
 # --------------------------------------------------------------------------- interruption
 
 
-def _wait_for_rows(proc: subprocess.Popen[bytes], csv: Path, rows: int, limit: float) -> None:
-    deadline = time.monotonic() + limit
-    while time.monotonic() < deadline:
-        if proc.poll() is not None:
-            out, err = proc.communicate()
-            pytest.fail(f"the run ended early ({proc.returncode}): {out!r} {err!r}")
-        if csv.exists() and len(csv.read_bytes().splitlines()) > rows:
-            return
-        time.sleep(0.05)
-    proc.kill()
-    proc.communicate()
-    pytest.fail(f"no {rows} telemetry rows within {limit} s")
+def interrupt(args: list[str], path: Path, lines: int, signum: int, limit: float = 60) -> bytes:
+    """Run ``args``, send ``signum`` once ``path`` has more than ``lines`` lines, and return
+    its stdout; it must exit 130 without a traceback."""
+    env = {**os.environ, "OMP_NUM_THREADS": "1"}
+    proc = subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=env)
+    try:
+        deadline = time.monotonic() + limit
+        while not (path.exists() and len(path.read_bytes().splitlines()) > lines):
+            if proc.poll() is not None or time.monotonic() > deadline:
+                pytest.fail(f"no {lines} lines in {path} ({proc.poll()}): {proc.communicate()}")
+            time.sleep(0.05)
+        proc.send_signal(signum)
+        stdout, stderr = proc.communicate(timeout=60)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.communicate()
+    assert proc.returncode == 130, stderr.decode()
+    assert b"Traceback" not in stdout + stderr
+    return stdout
 
 
 @pytest.mark.parametrize(
@@ -388,18 +396,7 @@ def test_signal_interrupts_the_run_cleanly(
     args = [sys.executable, "-m", "missionkit", "run", str(path), "--out", str(out), "--quiet"]
     if realtime:
         args.append("--realtime")
-    env = {**os.environ, "OMP_NUM_THREADS": "1"}
-    proc = subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=env)
-    try:
-        _wait_for_rows(proc, out / "telemetry.csv", 3, limit=60)
-        proc.send_signal(signum)
-        stdout, stderr = proc.communicate(timeout=30)
-    finally:
-        if proc.poll() is None:
-            proc.kill()
-            proc.communicate()
-    assert proc.returncode == 130, stderr.decode()
-    assert b"Traceback" not in stdout + stderr
+    interrupt(args, out / "telemetry.csv", 3, signum)
     s = summary(out)
     check_summary_contract(s)
     assert s["outcome"] == "interrupted"

@@ -1,0 +1,156 @@
+"""``missionkit sweep``: one run per seed, the report across them, what is kept on disk."""
+
+from __future__ import annotations
+
+import json
+import signal
+import sys
+from pathlib import Path
+from typing import Any
+
+import pytest
+from test_cli_run import interrupt, invoke
+
+from missionkit.cli import parse_seeds
+from missionkit.sweep import run_seed, task_mean
+
+WALL_FIELDS = ("wall_time_s", "real_time_factor")
+
+#: A few seconds of learning, then a hold: short runs whose outcome is a success.
+SHORT = [
+    {
+        "name": "learn_yaw",
+        "learn": ["target_following.yaw"],
+        "idle": ["target_following.x"],
+        "until": [{"duration": 3}],
+    },
+    {"name": "hold", "until": [{"duration": 1.5}]},
+]
+
+
+def lines(path: Path) -> list[dict[str, Any]]:
+    return [json.loads(x) for x in path.read_text().splitlines()]
+
+
+def without_wall_times(summary: dict[str, Any]) -> dict[str, Any]:
+    return {k: v for k, v in summary.items() if k not in WALL_FIELDS}
+
+
+@pytest.mark.parametrize(
+    ("text", "seeds"),
+    [("7", [7]), ("0-3", [0, 1, 2, 3]), ("3,1, 2", [3, 1, 2]), ("0-1,5-6,1", [0, 1, 5, 6])],
+)
+def test_seeds_are_numbers_lists_and_ranges(text: str, seeds: list[int]) -> None:
+    assert parse_seeds(text) == seeds
+
+
+@pytest.mark.parametrize("text", ["", "a", "1-", "-3", "5-2", "1,,2", "1.5"])
+def test_malformed_seeds_are_refused(text: str) -> None:
+    with pytest.raises(ValueError):
+        parse_seeds(text)
+
+
+@pytest.mark.parametrize("workers", ["1", "2"])
+def test_a_sweep_runs_each_seed_as_run_would_and_reports_across_them(
+    write_mission: Any, tmp_path: Path, workers: str
+) -> None:
+    path = write_mission(SHORT)
+    out = tmp_path / "sweep"
+    args = ("sweep", path, "--seeds", "0-2", "--workers", workers, "--out", out)
+    code, output = invoke(*args, "--quiet")
+    assert code == 0, output
+    runs = lines(out / "summaries.jsonl")
+    assert [r["seed"] for r in runs] == [0, 1, 2]
+    for r in runs:  # each a pure function of (mission, seed)
+        assert without_wall_times(r) == without_wall_times(run_seed(str(path), r["seed"]))
+    report = json.loads((out / "report.json").read_text())
+    assert report["seeds"] == [0, 1, 2] and report["focus"] == "hold"
+    assert report["interrupted"] is False
+    # the runs to look at first: each succeeded, so only those whose learners, 4.5 s into
+    # learning, earned a mean reward below 0.7 in the focus task
+    means = [[task_mean(r, "hold", ref) for ref in r["learning"]] for r in runs]
+    poor = [
+        r["seed"]
+        for r, m in zip(runs, means, strict=True)
+        if any(x < 0.7 for x in m if x is not None)
+    ]
+    assert [int(x.split(":")[0].removeprefix("seed ")) for x in report["failing"]] == poor
+    assert report["report"]["missions that succeed"] == "3/3"
+    assert report["report"]["collisions"] == "0"
+    assert "missions that succeed" in output and "3/3" in output
+    assert str(out / "summaries.jsonl") in output
+
+
+def test_failing_seeds_exit_1_and_say_how_to_run_them_again(
+    write_mission: Any, tmp_path: Path
+) -> None:
+    path = write_mission(
+        # 20 rewards averaging 0.8 within 6.6 s of learning from scratch: never
+        [{**SHORT[0], "until": [{"converged": "target_following.yaw"}], "timeout": 6.6}]
+    )
+    code, output = invoke("sweep", path, "--seeds", "4,5", "--out", tmp_path / "s", "--quiet")
+    assert code == 1
+    for seed in (4, 5):
+        assert f"seed {seed}: failure (learn_yaw failure;" in output
+        assert f"missionkit run {path} --seed {seed}" in output
+    assert "learn_yaw (failure): 2" in output
+
+
+def test_the_json_report_is_the_one_on_disk(write_mission: Any, tmp_path: Path) -> None:
+    path = write_mission(SHORT)
+    out = tmp_path / "s"
+    args = ("sweep", path, "--seeds", "1", "--out", out, "--format", "json", "--focus", "learn_yaw")
+    code, output = invoke(*args)
+    assert code == 0
+    doc = json.loads(output)
+    assert doc == json.loads((out / "report.json").read_text())
+    assert "target_following.yaw: mean reward in learn_yaw" in doc["report"]
+
+
+@pytest.mark.parametrize(
+    ("extra", "message"),
+    [
+        (("--seeds", "9-1"), "--seeds: '9-1' is an empty range"),
+        (
+            ("--focus", "nope"),
+            "--focus: the mission has no task 'nope' (its tasks: learn_yaw, hold)",
+        ),
+        (("--set", "tasks.0.timeout=-1"), "--set:1:17: tasks.0.timeout: must be > 0 (got -1)"),
+        (("--workers", "0"), "--workers"),
+    ],
+)
+def test_bad_options_exit_2(
+    write_mission: Any, tmp_path: Path, extra: tuple[str, ...], message: str
+) -> None:
+    path = write_mission(SHORT)
+    code, output = invoke("sweep", path, "--out", tmp_path / "s", *extra)
+    assert code == 2
+    assert message in output, output
+    assert not (tmp_path / "s" / "summaries.jsonl").exists()
+
+
+def test_an_existing_out_directory_is_never_overwritten(write_mission: Any, tmp_path: Path) -> None:
+    out = tmp_path / "s"
+    out.mkdir()
+    (out / "keep.txt").write_text("mine")
+    code, output = invoke("sweep", write_mission(SHORT), "--out", out)
+    assert code == 2 and "already exists" in output
+    assert [p.name for p in out.iterdir()] == ["keep.txt"]
+
+
+@pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
+def test_an_interrupted_sweep_keeps_and_reports_the_runs_done(
+    write_mission: Any, tmp_path: Path, signum: int
+) -> None:
+    path = write_mission(SHORT)
+    out = tmp_path / "s"
+    args = [sys.executable, "-m", "missionkit", "sweep", str(path), "--seeds", "0-399"]
+    args += ["--workers", "2", "--out", str(out), "--quiet", "--format", "json"]
+    summaries = out / "summaries.jsonl"
+    stdout = interrupt(args, summaries, 1, signum, limit=120)
+    runs = lines(summaries)
+    assert 2 <= len(runs) < 400
+    assert [r["seed"] for r in runs] == list(range(len(runs)))
+    doc = json.loads(stdout)
+    assert doc["interrupted"] is True and doc["seeds"] == [r["seed"] for r in runs]
+    assert doc["report"]["missions that succeed"] == f"{len(runs)}/{len(runs)}"
