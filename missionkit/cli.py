@@ -11,6 +11,7 @@ from __future__ import annotations
 import contextlib
 import io
 import json
+import shlex
 import sys
 from collections.abc import Collection, Iterator
 from enum import StrEnum
@@ -440,13 +441,14 @@ def sweep(
         except KeyboardInterrupt:
             interrupted = True
     rows = report(runs, focus)
-    doc = {"mission": loaded.mission.name, "seeds": [r["seed"] for r in runs], "focus": focus}
+    doc = {"mission": loaded.mission.name, "file": file, "overrides": overrides or []}
+    doc |= {"seeds": [r["seed"] for r in runs], "focus": focus}
     doc |= {"interrupted": interrupted, "report": dict(rows), "failing": failing(runs, focus)}
     (target / "report.json").write_text(json.dumps(doc, indent=1) + "\n", encoding="utf-8")
     if output_format is Format.json:
         print_plain(json.dumps(doc, indent=1))
     else:
-        _print_sweep(doc, file, target)
+        _print_sweep(doc, target)
     if interrupted:
         raise typer.Exit(130)
     raise typer.Exit(0 if all(r["outcome"] == "success" for r in runs) else 1)
@@ -467,7 +469,9 @@ def _sigterm_interrupts() -> Iterator[None]:
         signal.signal(signal.SIGTERM, previous)
 
 
-def _print_sweep(doc: dict[str, Any], file: str, target: Path) -> None:
+def _print_sweep(doc: dict[str, Any], target: Path) -> None:
+    """A sweep's report table, its seeds to look at (each with the command that replays it)
+    and where its summaries are."""
     from rich import box
     from rich.table import Table
 
@@ -479,9 +483,11 @@ def _print_sweep(doc: dict[str, Any], file: str, target: Path) -> None:
     for measure, value in doc["report"].items():
         table.add_row(escape(measure), escape(value))
     out.print(table)
+    sets = "".join(f" --set {shlex.quote(o)}" for o in doc["overrides"])
     for line in doc["failing"][:20]:
         seed = line.split(":", 1)[0].removeprefix("seed ")
-        out.print(f"{escape(line)}   [dim]missionkit run {escape(file)} --seed {seed}[/dim]")
+        replay = f"missionkit run {shlex.quote(doc['file'])} --seed {seed}{sets}"
+        out.print(f"{escape(line)}   [dim]{escape(replay)}[/dim]")
     if len(doc["failing"]) > 20:
         out.print(f"... and {len(doc['failing']) - 20} more (report.json)")
     out.print(f"summaries: {escape(str(target / 'summaries.jsonl'))}")
@@ -490,11 +496,18 @@ def _print_sweep(doc: dict[str, Any], file: str, target: Path) -> None:
 @app.command()
 def show(
     run_dir: Annotated[
-        Path, typer.Argument(metavar="DIR", help="A run directory (or its summary.json).")
+        Path,
+        typer.Argument(
+            metavar="DIR", help="A run or sweep directory (or its summary.json, report.json)."
+        ),
     ],
 ) -> None:
-    """Show an earlier run's summary, as `run` does at its end (exit 2 if there is none)."""
-    path = run_dir if run_dir.suffix == ".json" else run_dir / "summary.json"
+    """Show an earlier run's summary or sweep's report, as `run` and `sweep` do at their end
+    (exit 2 if there is none)."""
+    path = run_dir
+    if run_dir.suffix != ".json":
+        sweep_report = run_dir / "report.json"
+        path = sweep_report if sweep_report.exists() else run_dir / "summary.json"
     try:
         summary = json.loads(path.read_text(encoding="utf-8"))
     except FileNotFoundError:
@@ -505,7 +518,10 @@ def show(
         print_plain(f"{path}: cannot read: {reason or e}", err)
         raise typer.Exit(EXIT_INVALID) from None
     try:
-        _print_summary(summary, path.parent)
+        if isinstance(summary, dict) and "report" in summary:
+            _print_sweep(summary, path.parent)
+        else:
+            _print_summary(summary, path.parent)
     except (AttributeError, KeyError, TypeError, ValueError):
         print_plain(f"{path}: not a summary written by missionkit run", err)
         raise typer.Exit(EXIT_INVALID) from None

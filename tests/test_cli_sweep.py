@@ -88,12 +88,19 @@ def test_failing_seeds_exit_1_and_say_how_to_run_them_again(
         # 20 rewards averaging 0.8 within 6.6 s of learning from scratch: never
         [{**SHORT[0], "until": [{"converged": "target_following.yaw"}], "timeout": 6.6}]
     )
-    code, output = invoke("sweep", path, "--seeds", "4,5", "--out", tmp_path / "s", "--quiet")
+    out = tmp_path / "s"
+    args = ("--seeds", "4,5", "--out", out, "--quiet", "--set", "tasks.0.timeout=6.9")
+    code, output = invoke("sweep", path, *args)
     assert code == 1
     for seed in (4, 5):
         assert f"seed {seed}: failure (learn_yaw failure;" in output
-        assert f"missionkit run {path} --seed {seed}" in output
+        replay = f"missionkit run {path} --seed {seed} --set tasks.0.timeout=6.9"
+        assert replay in output
     assert "learn_yaw (failure): 2" in output
+    # `show` of the sweep's directory shows it again
+    code, shown = invoke("show", out)
+    assert code == 0
+    assert shown.replace(str(out), "") == output.replace(str(out), "")
 
 
 def test_the_json_report_is_the_one_on_disk(write_mission: Any, tmp_path: Path) -> None:
