@@ -429,7 +429,7 @@ def sweep(
     interrupted = False
     progress = contextlib.nullcontext() if quiet else out.status("")
     summaries = (target / "summaries.jsonl").open("w", encoding="utf-8")
-    with summaries, progress as status, _sigterm_interrupts():
+    with summaries, progress as status, _signals_interrupt():
         try:
             for summary in iter_sweep(file, seeds, overrides or (), workers or os.cpu_count() or 1):
                 runs.append(summary)
@@ -455,18 +455,21 @@ def sweep(
 
 
 @contextlib.contextmanager
-def _sigterm_interrupts() -> Iterator[None]:
-    """SIGTERM stops a sweep as Ctrl-C does (the runs done are kept and reported)."""
+def _signals_interrupt() -> Iterator[None]:
+    """SIGINT and SIGTERM stop a sweep between runs (those done are kept and reported),
+    even in a process started with SIGINT ignored (a background job of a shell), where
+    Python would not turn it into KeyboardInterrupt."""
     import signal
 
     def interrupt(signum: int, frame: object) -> None:
         raise KeyboardInterrupt
 
-    previous = signal.signal(signal.SIGTERM, interrupt)
+    previous = {s: signal.signal(s, interrupt) for s in (signal.SIGINT, signal.SIGTERM)}
     try:
         yield
     finally:
-        signal.signal(signal.SIGTERM, previous)
+        for s, handler in previous.items():
+            signal.signal(s, handler)
 
 
 def _print_sweep(doc: dict[str, Any], target: Path) -> None:
