@@ -398,8 +398,6 @@ def sweep(
 ) -> None:
     """Run a mission once per seed on a process pool and report across the seeds (exit 0
     when every run succeeds, 1 when one did not, 130 interrupted)."""
-    import os
-
     try:
         seeds = parse_seeds(seeds_text)
     except ValueError as e:
@@ -414,7 +412,7 @@ def sweep(
         )
         raise typer.Exit(EXIT_INVALID)
     from missionkit.runner import default_run_dir
-    from missionkit.sweep import failing, iter_sweep, report
+    from missionkit.sweep import failing, report
 
     target = out_dir if out_dir is not None else default_run_dir(f"{loaded.mission.name}-sweep")
     try:
@@ -425,25 +423,10 @@ def sweep(
     except OSError as e:
         print_plain(f"--out: cannot create {target}: {e.strerror or e}", err)
         raise typer.Exit(EXIT_INVALID) from None
-    runs: list[dict[str, Any]] = []
-    interrupted = False
-    progress = contextlib.nullcontext() if quiet else out.status("")
-    summaries = (target / "summaries.jsonl").open("w", encoding="utf-8")
-    with summaries, progress as status, _signals_interrupt():
-        try:
-            for summary in iter_sweep(file, seeds, overrides or (), workers or os.cpu_count() or 1):
-                runs.append(summary)
-                summaries.write(json.dumps(summary) + "\n")
-                summaries.flush()  # a run done is a run kept, whatever comes next
-                if status is not None:
-                    bad = sum(r["outcome"] != "success" for r in runs)
-                    status.update(f"{len(runs)}/{len(seeds)} seeds run, {bad} did not succeed")
-        except KeyboardInterrupt:
-            interrupted = True
-    rows = report(runs, focus)
+    runs, interrupted = _sweep_into(target, file, seeds, overrides or [], workers, quiet)
     doc = {"mission": loaded.mission.name, "file": file, "overrides": overrides or []}
-    doc |= {"seeds": [r["seed"] for r in runs], "focus": focus}
-    doc |= {"interrupted": interrupted, "report": dict(rows), "failing": failing(runs, focus)}
+    doc |= {"seeds": [r["seed"] for r in runs], "focus": focus, "interrupted": interrupted}
+    doc |= {"report": dict(report(runs, focus)), "failing": failing(runs, focus)}
     (target / "report.json").write_text(json.dumps(doc, indent=1) + "\n", encoding="utf-8")
     if output_format is Format.json:
         print_plain(json.dumps(doc, indent=1))
@@ -452,6 +435,37 @@ def sweep(
     if interrupted:
         raise typer.Exit(130)
     raise typer.Exit(0 if all(r["outcome"] == "success" for r in runs) else 1)
+
+
+def _sweep_into(
+    target: Path,
+    file: str,
+    seeds: list[int],
+    overrides: list[str],
+    workers: int | None,
+    quiet: bool,
+) -> tuple[list[dict[str, Any]], bool]:
+    """The summaries of the sweep's runs, each appended to ``summaries.jsonl`` as it comes,
+    and whether a signal stopped it first."""
+    import os
+
+    from missionkit.sweep import iter_sweep
+
+    runs: list[dict[str, Any]] = []
+    progress = contextlib.nullcontext() if quiet else out.status("")
+    summaries = (target / "summaries.jsonl").open("w", encoding="utf-8")
+    with summaries, progress as status, _signals_interrupt():
+        try:
+            for summary in iter_sweep(file, seeds, overrides, workers or os.cpu_count() or 1):
+                runs.append(summary)
+                summaries.write(json.dumps(summary) + "\n")
+                summaries.flush()  # a run done is a run kept, whatever comes next
+                if status is not None:
+                    bad = sum(r["outcome"] != "success" for r in runs)
+                    status.update(f"{len(runs)}/{len(seeds)} seeds run, {bad} did not succeed")
+        except KeyboardInterrupt:
+            return runs, True
+    return runs, False
 
 
 @contextlib.contextmanager

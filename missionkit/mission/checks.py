@@ -406,32 +406,36 @@ class _Checker:
                     )
         for key in ("until", "abort"):
             for j, cond in enumerate(getattr(task, key)):
-                at: Path = (*path, key, j)
-                if isinstance(cond, ConvergedCond):
-                    ref, at = (
-                        (cond.converged, (*at, "converged"))
-                        if isinstance(cond.converged, str)
-                        else (cond.converged.dof, (*at, "converged", "dof"))
-                    )
-                    known = self.dof_ref(ref, at) and self.active_in(task, ref, at)
-                    if known and listed_in.get(ref) == "idle":
-                        self.add(
-                            at,
-                            f"'{ref}' is idle in this task: it proposes nothing, so its "
-                            "rewards say nothing of its learning",
-                        )
-                    elif known:
-                        self.threshold(cond, at)
-                elif isinstance(cond, TargetSeenCond):
-                    self.camera("target_seen", (*at, "target_seen"))
-                elif isinstance(cond, TargetLostCond):
-                    self.camera("target_lost", (*at, "target_lost"))
-                elif isinstance(cond, DoneCond):
-                    self.finisher(task, cond.done, (*at, "done"))
+                self.condition((*path, key, j), task, cond, listed_in)
         if task.timeout is not None:
             for j, cond in enumerate(task.until):
                 self.reachable(cond, task.timeout, (*path, "until", j))
         self.events(path, task)
+
+    def condition(self, at: Path, task: Task, cond: BaseModel, listed_in: dict[str, str]) -> None:
+        """One end condition: what it names exists and runs in the task, and can hold.
+        ``listed_in``: the task's DOF refs and the mode list naming each."""
+        if isinstance(cond, ConvergedCond):
+            ref, at = (
+                (cond.converged, (*at, "converged"))
+                if isinstance(cond.converged, str)
+                else (cond.converged.dof, (*at, "converged", "dof"))
+            )
+            known = self.dof_ref(ref, at) and self.active_in(task, ref, at)
+            if known and listed_in.get(ref) == "idle":
+                self.add(
+                    at,
+                    f"'{ref}' is idle in this task: it proposes nothing, so its rewards say "
+                    "nothing of its learning",
+                )
+            elif known:
+                self.threshold(cond, at)
+        elif isinstance(cond, TargetSeenCond):
+            self.camera("target_seen", (*at, "target_seen"))
+        elif isinstance(cond, TargetLostCond):
+            self.camera("target_lost", (*at, "target_lost"))
+        elif isinstance(cond, DoneCond):
+            self.finisher(task, cond.done, (*at, "done"))
 
     def events(self, path: Path, task: Task) -> None:
         """A task's scripted events: each what it carries, and not after the task's end."""
