@@ -25,7 +25,8 @@ _OUTCOME_STYLE = {
 
 
 def _fmt(v: float | None, spec: str = ".2f") -> str:
-    return "-" if v is None else format(v, spec)
+    """A number, or '-' when there is none yet (None, or NaN: no reward so far)."""
+    return "-" if v is None or v != v else format(v, spec)
 
 
 def status_panel(s: RunStatus, mission: str) -> Panel:

@@ -648,3 +648,21 @@ def test_the_live_view_renders_in_the_loop_thread_while_the_run_goes(write_missi
     drawn = console.file.getvalue()  # type: ignore[attr-defined]
     assert drawn.count("missionkit run") >= 2  # redrawn, not drawn once
     assert "learned DOF" in drawn and "sim " in drawn
+
+
+def test_the_status_panel_shows_a_dash_before_any_reward() -> None:
+    from rich.console import Console
+
+    from missionkit.display import status_panel
+    from missionkit.runner import DofStatus, RunStatus
+
+    def drawn(mean: float) -> str:
+        dofs = {"b.yaw": DofStatus("greedy", mean, 0.0, 0, None)}
+        status = RunStatus("t", "-", 1.0, 0.1, 3, False, 1.0, 0, dofs, {}, {})
+        console = Console(record=True, width=100)
+        console.print(status_panel(status, "m"))
+        row = next(line for line in console.export_text().splitlines() if "b.yaw" in line)
+        return row.split()[3]  # after the border, the DOF and its mode
+
+    assert drawn(math.nan) == "-"
+    assert drawn(0.25) == "0.25"
