@@ -113,6 +113,14 @@ class ActiveTask:
             for name, spec in mission.behaviors.items()
             for dof in getattr(spec, "dofs", {}) or {}
         }
+        #: The learned DOFs that act in this task (their behavior coordinated, not idle):
+        #: those whose rewards say how the task went. A behavior stepped only for another's
+        #: sake (the target following a recovery complements) earns rewards it did not act on.
+        self.acting_dofs: frozenset[str] = frozenset(
+            ref
+            for ref, mode in self.modes.items()
+            if mode != "idle" and ref.rsplit(".", 1)[0] in self.priority
+        )
         self._reward_sums: dict[str, tuple[float, int]] = {}
         # id(condition) -> its full form and its own reward window (two conditions on one
         # DOF may use different windows).
@@ -178,7 +186,7 @@ class ActiveTask:
             self.lost_streak += 1
             self.seen_streak = 0
         for ref, r in facts.rewards.items():
-            if r is None:
+            if r is None or ref not in self.acting_dofs:
                 continue
             total, n = self._reward_sums.get(ref, (0.0, 0))
             self._reward_sums[ref] = (total + r, n + 1)
@@ -188,7 +196,7 @@ class ActiveTask:
                 window.push(r)
 
     def mean_rewards(self) -> dict[str, float]:
-        """Each learned DOF's mean reward over this task (DOFs that got one)."""
+        """The mean reward over this task of each learned DOF that acts in it (and got one)."""
         return {ref: round(t / n, 4) for ref, (t, n) in self._reward_sums.items()}
 
     def holds(self, cond: Condition, t: float, facts: StepFacts) -> str | None:

@@ -111,3 +111,6 @@ def test_the_tour_example_ends_its_tasks_where_it_says() -> None:
     assert reasons["learn_yaw"].startswith("target_following.yaw converged")
     mean = task_mean(s, "watch", "target_following.yaw")
     assert mean is not None and mean >= 0.7
+    # the recovery steps the target following for its activation in find_target, but the
+    # following does not act there: its rewards are not the task's
+    assert task_mean(s, "find_target", "target_following.yaw") is None

@@ -310,6 +310,19 @@ def test_a_non_holonomic_hover_closes_in_on_its_point(write_mission: Any, tmp_pa
     assert off[0] > 0.9 and np.max(off[-100:]) < 0.15 and off[-1] < off[-100]
 
 
+def test_a_tasks_mean_rewards_are_those_of_the_dofs_acting_in_it(write_mission: Any) -> None:
+    """Idle DOFs, and those of a behavior the task does not run, earn rewards they did not
+    act on: the task's mean rewards leave them out."""
+    tasks = [
+        {**LEARN_YAW[0], "until": [{"duration": 6}]},  # x idle
+        {"name": "spin", "behaviors": ["target_recovery"], "until": [{"duration": 3}]},
+        {"name": "follow", "until": [{"duration": 3}]},
+    ]
+    s = run_mission(load_mission(write_mission(tasks))).summary
+    means = {t["name"]: set(t.get("mean_reward", {})) for t in s["tasks"]}
+    assert means == {"learn_yaw": {YAW}, "spin": set(), "follow": set(LEARNED)}
+
+
 def test_a_diverging_simulation_aborts_the_mission(write_mission: Any, tmp_path: Path) -> None:
     """Physics too stiff for their step (which validation rejects: the profile is changed
     after it) end the run as aborted, with the reason and everything so far on disk."""
