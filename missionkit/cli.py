@@ -394,7 +394,9 @@ def sweep(
     output_format: Annotated[
         Format, typer.Option("--format", help="text (a table) or json (the report's rows).")
     ] = Format.text,
-    quiet: Annotated[bool, typer.Option("--quiet", help="No progress display.")] = False,
+    quiet: Annotated[
+        bool, typer.Option("--quiet", help="No progress display, no warnings.")
+    ] = False,
 ) -> None:
     """Run a mission once per seed on a process pool and report across the seeds (exit 0
     when every run succeeds, 1 when one did not, 130 interrupted)."""
@@ -404,6 +406,8 @@ def sweep(
         print_plain(f"--seeds: {e}", err)
         raise typer.Exit(EXIT_INVALID) from None
     loaded = _load_or_exit(file, overrides)
+    for d in () if quiet else loaded.warnings:  # it runs all the same
+        print_plain(d.format(), err)
     tasks = [t.name for t in loaded.mission.tasks]
     focus = tasks[-1] if focus is None else focus
     if focus not in tasks:

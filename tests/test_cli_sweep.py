@@ -78,6 +78,7 @@ def test_a_sweep_runs_each_seed_as_run_would_and_reports_across_them(
     assert report["report"]["missions that succeed"] == "3/3"
     assert report["report"]["collisions"] == "0"
     assert "missions that succeed" in output and "3/3" in output
+    assert "warning" not in output  # --quiet
     assert str(out / "summaries.jsonl") in output
 
 
@@ -161,3 +162,10 @@ def test_an_interrupted_sweep_keeps_and_reports_the_runs_done(
     doc = json.loads(stdout)
     assert doc["interrupted"] is True and doc["seeds"] == [r["seed"] for r in runs]
     assert doc["report"]["missions that succeed"] == f"{len(runs)}/{len(runs)}"
+
+
+def test_a_sweep_shows_the_missions_warnings(write_mission: Any, tmp_path: Path) -> None:
+    # In SHORT's "hold" X acts greedily, and no task learns it.
+    code, output = invoke("sweep", write_mission(SHORT), "--seeds", "0", "--out", tmp_path / "s")
+    assert code == 0
+    assert "tasks.1.name: warning: 'target_following.x' acts greedily" in output
