@@ -10,8 +10,9 @@ from typing import Any
 
 import pytest
 from test_cli_run import interrupt, invoke
+from typer.testing import CliRunner
 
-from missionkit.cli import parse_seeds
+from missionkit.cli import app, parse_seeds
 from missionkit.sweep import run_seed, task_mean
 
 WALL_FIELDS = ("wall_time_s", "real_time_factor")
@@ -107,10 +108,11 @@ def test_failing_seeds_exit_1_and_say_how_to_run_them_again(
 def test_the_json_report_is_the_one_on_disk(write_mission: Any, tmp_path: Path) -> None:
     path = write_mission(SHORT)
     out = tmp_path / "s"
-    args = ("sweep", path, "--seeds", "1", "--out", out, "--format", "json", "--focus", "learn_yaw")
-    code, output = invoke(*args)
-    assert code == 0
-    doc = json.loads(output)
+    args = ["sweep", str(path), "--seeds", "1", "--out", str(out), "--format", "json"]
+    result = CliRunner().invoke(app, [*args, "--focus", "learn_yaw"])
+    assert result.exit_code == 0
+    assert "warning" in result.stderr  # the mission's, beside the JSON, not in it
+    doc = json.loads(result.stdout)
     assert doc == json.loads((out / "report.json").read_text())
     assert "target_following.yaw: mean reward in learn_yaw" in doc["report"]
 
