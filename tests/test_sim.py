@@ -365,6 +365,31 @@ def bound_in(message: str, gain: str) -> float:
     return float(found.group(1).rstrip("."))
 
 
+#: The stability bounds the profiles' control comments quote: the largest kp per DOF (ki,
+#: kd as they are) and the largest scale of the depth gains.
+STABLE_UP_TO: dict[str, dict[str, float]] = {
+    "uris": {"x": 668, "z": 668, "yaw": 5.4, "depth": 27},
+    "odin": {"x": 3900, "y": 3900, "z": 3900, "yaw": 103, "depth": 27},
+}
+
+
+@pytest.mark.parametrize("name", ["uris", "odin"])
+def test_the_stability_bounds_the_profiles_quote_are_the_checks(name: str) -> None:
+    profile = load(name)
+    assert profile.problems() == []
+    quoted = STABLE_UP_TO[name]
+    depth = profile.control.depth
+    assert depth is not None
+    for gain, bound in quoted.items():
+        if gain == "depth":  # all its gains scaled alike
+            changes = {"control__depth__kp": 1e4 * depth.kp, "control__depth__ki": 1e4 * depth.ki}
+        else:
+            changes = {f"control__velocity__{gain}__kp": 1e4 * profile.control.velocity[gain].kp}
+        (message,) = [p.message for p in with_updates(profile, **changes).problems()]
+        found = bound_in(message, "kp") / (depth.kp if gain == "depth" else 1.0)
+        assert found == pytest.approx(bound, rel=0.02), (gain, found)
+
+
 @pytest.mark.parametrize(
     ("case", "changes", "gain"),
     [

@@ -98,6 +98,9 @@ control:
   # Documented settling times (step from rest to the velocity limit, within 5%; checked
   # by tests/test_sim.py::SETTLING_S): x 1.5 s, y 1.5 s, z 1.0 s, yaw 0.6 s (measured
   # 1.0 / 1.0 / 0.6 / 0.4 s; surge and sway are thrust-limited), overshoot under 1%.
+  # The sampled loops stay stable up to kp 3900 for x, y and z and 103 for yaw with these
+  # ki, and the depth gains up to 27 times these (the profile check's bounds,
+  # tests/test_sim.py::STABLE_UP_TO).
   velocity:
     x: {kp: 900.0, ki: 30.0}
     y: {kp: 900.0, ki: 30.0}
