@@ -15,6 +15,7 @@ from dataclasses import dataclass, field
 from typing import Literal
 
 from missionkit.mission.models import (
+    AllCond,
     CollisionCond,
     Condition,
     ConvergedCond,
@@ -32,6 +33,7 @@ from missionkit.mission.models import (
     TeleopCommand,
     TeleopEvent,
     WallDistanceCond,
+    leaf_conditions,
 )
 
 TaskOutcome = Literal["success", "failure", "aborted", "interrupted"]
@@ -127,7 +129,8 @@ class ActiveTask:
         self._converged: dict[int, tuple[ConvergedSpec, RewardWindow]] = {}
         # id(condition) -> the behaviors above its DOF's in this task (unassisted ones only)
         self._above: dict[int, list[str]] = {}
-        for cond in [*task.until, *task.abort]:
+        leaves = list(leaf_conditions([*task.until, *task.abort]))
+        for cond in leaves:
             if isinstance(cond, ConvergedCond):
                 conv = cond.spec
                 self._converged[id(cond)] = (conv, RewardWindow(conv.window))
@@ -140,7 +143,7 @@ class ActiveTask:
         )
         #: The behaviors whose ``done`` the end conditions look at (``StepFacts.done``).
         self.finishing: tuple[str, ...] = tuple(
-            dict.fromkeys(c.done for c in [*task.until, *task.abort] if isinstance(c, DoneCond))
+            dict.fromkeys(c.done for c in leaves if isinstance(c, DoneCond))
         )
         self._teleop = [e.teleoperate for e in task.events if isinstance(e, TeleopEvent)]
         self._motions = sorted(
@@ -226,6 +229,9 @@ class ActiveTask:
             )
         if isinstance(cond, DoneCond):
             return f"{cond.done} done" if cond.done in facts.done else None
+        if isinstance(cond, AllCond):
+            reasons = [self.holds(c, t, facts) for c in cond.all]
+            return " and ".join(r for r in reasons if r) if all(reasons) else None
         if isinstance(cond, CollisionCond):
             return "collision with the tank" if facts.new_collisions > 0 else None
         if isinstance(cond, WallDistanceCond):
@@ -271,6 +277,8 @@ class ActiveTask:
 
 
 def _describe(cond: Condition) -> str:
+    if isinstance(cond, AllCond):
+        return "(" + " and ".join(_describe(c) for c in cond.all) + ")"
     if isinstance(cond, ConvergedCond):
         s = cond.spec
         return f"{s.dof} converged (mean{s.window} >= {s.threshold:g})"

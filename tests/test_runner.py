@@ -323,6 +323,48 @@ def test_a_tasks_mean_rewards_are_those_of_the_dofs_acting_in_it(write_mission: 
     assert means == {"learn_yaw": {YAW}, "spin": set(), "follow": set(LEARNED)}
 
 
+def test_an_all_condition_holds_when_every_part_does(write_mission: Any) -> None:
+    """Turned away from the target and spun by the operator, the vehicle sees it after ~9 s:
+    "3 s and the target seen" holds then; "30 s and the target seen" not before 30 s,
+    though the spinning vehicle has seen it many times by then."""
+    world = copy.deepcopy(BASE_MISSION["world"])
+    world["vehicle"]["yaw_deg"] = 180.0
+    seen = {"target_seen": 2}
+    tasks = [
+        {"name": "short", "behaviors": ["teleoperation"], "events": [SPIN]},
+        {"name": "long", "behaviors": ["teleoperation"], "events": [SPIN]},
+    ]
+    tasks[0]["until"] = [{"all": [{"duration": 3}, seen]}]
+    tasks[1]["until"] = [{"all": [{"duration": 30}, {"all": [seen, {"steps": 2}]}]}]
+    s = run_mission(load_mission(write_mission(tasks, world=world))).summary
+    short, long = s["tasks"]
+    assert 6 < short["duration_s"] < 15  # the target, not the 3 s
+    assert short["reason"] == "ran 3 s and target seen for 2 steps"
+    assert long["duration_s"] >= 30.0 - 1e-9
+    assert long["reason"] == "ran 30 s and target seen for 2 steps and ran 2 steps"
+
+
+def test_the_parts_of_an_all_condition_are_watched_as_alone(write_mission: Any) -> None:
+    """A converged or done condition inside an ``all`` gets its reward window, the
+    behaviors above it watched, its behavior asked whether it is done."""
+    from missionkit.deliberative import ActiveTask
+
+    behaviors = {
+        **copy.deepcopy(BASE_MISSION["behaviors"]),
+        "go": {"type": "transit", "goal": [0.5, -0.8, 0.6]},
+    }
+    converged = {"converged": {"dof": YAW, "window": 10, "unassisted": True}}
+    task = {**LEARN_YAW[0], "until": [{"all": [converged, {"done": "go"}]}]}
+    priority = ["wall_avoidance", "go", "teleoperation", "target_following", "target_recovery"]
+    loaded = load_mission(write_mission([task], behaviors=behaviors, priority=priority))
+    active = ActiveTask(loaded.mission.tasks[0], loaded.mission, 0.0)
+    assert active.watched == ("wall_avoidance", "go", "teleoperation")
+    assert active.finishing == ("go",)
+    assert active.describe_end() == (
+        f"({YAW} converged (mean10 >= 0.8) and done go) or timeout 100 s"
+    )
+
+
 def test_a_diverging_simulation_aborts_the_mission(write_mission: Any, tmp_path: Path) -> None:
     """Physics too stiff for their step (which validation rejects: the profile is changed
     after it) end the run as aborted, with the reason and everything so far on disk."""

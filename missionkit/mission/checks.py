@@ -18,6 +18,7 @@ from missionkit.mission.base import DOF_NAMES, Dof, Path, Problem, did_you_mean
 from missionkit.mission.models import (
     BUILTIN_BEHAVIORS,
     Activation,
+    AllCond,
     ApproachMotion,
     BoxTank,
     CircleMotion,
@@ -436,6 +437,9 @@ class _Checker:
             self.camera("target_lost", (*at, "target_lost"))
         elif isinstance(cond, DoneCond):
             self.finisher(task, cond.done, (*at, "done"))
+        elif isinstance(cond, AllCond):
+            for k, part in enumerate(cond.all):
+                self.condition((*at, "all", k), task, part, listed_in)
 
     def events(self, path: Path, task: Task) -> None:
         """A task's scripted events: each what it carries, and not after the task's end."""
@@ -495,8 +499,13 @@ class _Checker:
             )
 
     def reachable(self, cond: BaseModel, timeout: float, path: Path) -> None:
-        """An ``until`` condition that needs longer than the task's timeout can never hold."""
+        """An ``until`` condition that needs longer than the task's timeout can never hold
+        (an ``all`` one, if any of its parts does)."""
         period = self.p.behavior_period
+        if isinstance(cond, AllCond):
+            for k, part in enumerate(cond.all):
+                self.reachable(part, timeout, (*path, "all", k))
+            return
         if isinstance(cond, DurationCond):
             need, what = cond.duration, f"a duration of {_g(cond.duration)} s"
         elif isinstance(cond, StepsCond | TargetSeenCond | TargetLostCond | ConvergedCond):

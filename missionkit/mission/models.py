@@ -7,6 +7,7 @@ live in :mod:`missionkit.mission.checks`, which reports each at its own path.
 
 from __future__ import annotations
 
+from collections.abc import Iterator, Sequence
 from typing import Annotated, Any, ClassVar, Literal
 
 from pydantic import Discriminator, Field, Tag
@@ -462,6 +463,13 @@ class WallDistanceCond(StrictModel):
     wall_distance_below: PosFloat
 
 
+class AllCond(StrictModel):
+    """Holds at a step where every one of these holds, each as it would alone (a task that
+    must both converge and have run a while, reach its goal with the target in view)."""
+
+    all: list[Condition] = Field(min_length=2)
+
+
 _COND_KEYS: dict[str, type[StrictModel]] = {
     "duration": DurationCond,
     "steps": StepsCond,
@@ -471,6 +479,7 @@ _COND_KEYS: dict[str, type[StrictModel]] = {
     "collision": CollisionCond,
     "wall_distance_below": WallDistanceCond,
     "done": DoneCond,
+    "all": AllCond,
 }
 
 
@@ -492,7 +501,8 @@ Condition = Annotated[
     | Annotated[TargetLostCond, Tag("target_lost")]
     | Annotated[CollisionCond, Tag("collision")]
     | Annotated[WallDistanceCond, Tag("wall_distance_below")]
-    | Annotated[DoneCond, Tag("done")],
+    | Annotated[DoneCond, Tag("done")]
+    | Annotated[AllCond, Tag("all")],
     Discriminator(
         _cond_kind,
         custom_error_type="condition",
@@ -502,6 +512,16 @@ Condition = Annotated[
 ]
 
 CONDITION_KEYS: tuple[str, ...] = tuple(_COND_KEYS)
+AllCond.model_rebuild()
+
+
+def leaf_conditions(conds: Sequence[Condition]) -> Iterator[Condition]:
+    """Every condition of ``conds`` but the ``all`` ones, whose parts it yields instead."""
+    for cond in conds:
+        if isinstance(cond, AllCond):
+            yield from leaf_conditions(cond.all)
+        else:
+            yield cond
 
 
 class TargetMotionEvent(StrictModel):
