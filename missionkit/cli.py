@@ -522,6 +522,9 @@ def show(
             metavar="DIR", help="A run or sweep directory (or its summary.json, report.json)."
         ),
     ],
+    with_events: Annotated[
+        bool, typer.Option("--events", help="Also the run's events, as a timeline.")
+    ] = False,
 ) -> None:
     """Show an earlier run's summary or sweep's report, as `run` and `sweep` do at their end
     (exit 2 if there is none)."""
@@ -542,10 +545,28 @@ def show(
         if isinstance(summary, dict) and "report" in summary:
             _print_sweep(summary, path.parent)
         else:
+            if with_events:
+                _print_events(path.parent / "events.jsonl")
             _print_summary(summary, path.parent)
     except (AttributeError, KeyError, TypeError, ValueError):
         print_plain(f"{path}: not a summary written by missionkit run", err)
         raise typer.Exit(EXIT_INVALID) from None
+
+
+def _print_events(path: Path) -> None:
+    """The run's events as a timeline (a line cut by a crash ends it)."""
+    from missionkit.display import events_timeline
+
+    events = []
+    try:
+        for line in path.read_text(encoding="utf-8").splitlines():
+            events.append(json.loads(line))
+    except FileNotFoundError:
+        print_plain(f"{path}: no events: not a run directory", err)
+        raise typer.Exit(EXIT_INVALID) from None
+    except ValueError:
+        pass  # the line being written when the run stopped
+    out.print(events_timeline(events))
 
 
 def _print_summary(summary: dict[str, Any], run_dir: Path) -> None:

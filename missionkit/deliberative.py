@@ -283,4 +283,4 @@ def _describe(cond: Condition) -> str:
         s = cond.spec
         return f"{s.dof} converged (mean{s.window} >= {s.threshold:g})"
     ((key, value),) = cond.model_dump().items()
-    return f"{key} {value}"
+    return f"{key} {value:g}" if isinstance(value, float) else f"{key} {value}"

@@ -177,3 +177,48 @@ def summary_table(summary: dict[str, Any]) -> Group:
         f"collisions {safety['collisions']}"
     )
     return Group(title, tasks, learn, foot)
+
+
+def events_timeline(events: list[dict[str, Any]]) -> Table:
+    """A run's ``events.jsonl`` as a person reads it: each task's start and end (with how
+    often and how long the target was out of view in it), convergence, collisions and
+    divergence as they happened; the flicker of target lost/found condensed per task."""
+    table = Table(title="events", title_justify="left", header_style="bold", box=box.SIMPLE_HEAD)
+    table.add_column("t", justify="right", no_wrap=True)
+    table.add_column("what happened", overflow="fold")
+    # A run starts without the target in view (its first sighting is an event); a run
+    # without any sighting event says nothing of it (a vehicle without a camera).
+    sighted = any(e["event"] in ("target_found", "target_lost") for e in events)
+    lost_at: float | None = 0.0 if sighted else None
+    lost, lost_s = 0, 0.0
+    for e in events:
+        t, kind = float(e["t"]), e["event"]
+        text: Text | str | None = None
+        if kind == "task_start":
+            lost, lost_s = 0, 0.0
+            lost_at = lost_at if lost_at is None else t  # still out of view
+            again = f" (attempt {e['attempt']})" if e.get("attempt", 1) > 1 else ""
+            text = f"{e['task']}{again} starts, until {e['end']}"
+        elif kind == "target_lost":
+            lost, lost_at = lost + 1, t
+        elif kind == "target_found" and lost_at is not None:
+            lost_s, lost_at = lost_s + t - lost_at, None
+        elif kind == "task_end":
+            out_of_view = lost_s + (t - lost_at if lost_at is not None else 0.0)
+            times = {0: "", 1: ", lost once"}.get(lost, f", lost {lost} times")
+            seen = f"; target out of view {out_of_view:.1f} s{times}" if out_of_view else ""
+            outcome = e["outcome"]
+            text = Text.assemble(
+                f"{e['task']} ends: ",
+                (outcome, _OUTCOME_STYLE.get(outcome, "")),
+                f" ({e['reason']}){seen}",
+            )
+        elif kind == "converged":
+            text = f"{e['dof']} converged after {e['iterations']} iterations"
+        elif kind == "collision":
+            text = Text(f"collision with the tank ({e['total']} so far)", style="red")
+        elif kind == "divergence":
+            text = Text(f"{e['dof']} stopped learning: {e['reason']}", style="red")
+        if text is not None:
+            table.add_row(f"{t:.1f} s", text)
+    return table

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import copy
 import itertools
 import json
 import math
@@ -15,6 +16,7 @@ from typing import Any
 
 import pytest
 import yaml
+from conftest import BASE_MISSION
 from typer.testing import CliRunner
 
 from missionkit.cli import app
@@ -232,6 +234,37 @@ def test_show_prints_an_earlier_runs_summary_as_run_did(write_mission: Any, tmp_
         code, shown = invoke("show", target)
         assert code == 0, shown
         assert shown == at_end
+
+
+def test_show_events_tells_the_run_as_a_timeline(write_mission: Any, tmp_path: Path) -> None:
+    world = copy.deepcopy(BASE_MISSION["world"])
+    world["vehicle"]["yaw_deg"] = 180.0  # facing away: the target is out of view at first
+    spin = {"teleoperate": {"at": 0.0, "duration": 60.0, "action": {"yaw": 0.5}}}
+    tasks = [
+        {"name": "find", "behaviors": ["teleoperation"], "events": [spin]},
+        {"name": "hold", "until": [{"duration": 1.5}]},
+    ]
+    tasks[0]["until"] = [{"target_seen": 2}]
+    out = tmp_path / "run"
+    code, _ = invoke("run", write_mission(tasks, world=world), "--out", out, "--quiet")
+    assert code == 0
+    code, shown = invoke("show", out, "--events")
+    assert code == 0
+    lines = [" ".join(line.split()) for line in shown.splitlines()]
+    starts = [i for i, line in enumerate(lines) if " starts, until " in line]
+    ends = [i for i, line in enumerate(lines) if " ends: " in line]
+    assert len(starts) == len(ends) == 2 and starts[0] < ends[0] < starts[1] < ends[1]
+    assert "0.0 s find starts, until target_seen 2" in lines[starts[0]]
+    ended = " ".join(lines[ends[0] : starts[1]])
+    assert "find ends: success (target seen for 2 steps); target out of view" in ended
+    assert "tiny  seed 0  success" in shown  # then the summary, as show gives it
+    # a line cut short by a crash ends the timeline; no events file is no run directory
+    events = out / "events.jsonl"
+    events.write_text(events.read_text() + '{"t": 9.9, "event": "task_')
+    assert invoke("show", out, "--events")[0] == 0
+    events.unlink()
+    code, output = invoke("show", out, "--events")
+    assert code == 2 and "no events" in output
 
 
 @pytest.mark.parametrize(
