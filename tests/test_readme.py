@@ -28,3 +28,20 @@ def test_ci_runs_the_readme_test_command() -> None:
     assert "pip install -q torch==2.13.0" in ci or any("torch==2.13.0" in c for c in ci)
     assert any(line.startswith("ruff check") for line in ci)
     assert any(line.startswith("mypy missionkit") for line in ci)
+
+
+def test_the_readmes_missions_validate(tmp_path: Path) -> None:
+    """Its whole missions load; a fragment of ``tasks`` loads in the first whole mission."""
+    import yaml
+
+    from missionkit.mission.loader import load_mission
+
+    text = (ROOT / "README.md").read_text(encoding="utf-8")
+    blocks = [yaml.safe_load(b) for b in re.findall(r"```yaml\n(.+?)\n```", text, re.S)]
+    whole = [b for b in blocks if "vehicle" in b]
+    fragments = [b for b in blocks if set(b) == {"tasks"}]
+    assert whole and fragments and len(whole) + len(fragments) == len(blocks)
+    for k, block in enumerate([*whole, *({**whole[0], **f} for f in fragments)]):
+        path = tmp_path / f"m{k}.yaml"
+        path.write_text(yaml.safe_dump(block), encoding="utf-8")
+        load_mission(path)
