@@ -416,7 +416,7 @@ def sweep(
         )
         raise typer.Exit(EXIT_INVALID)
     from missionkit.runner import default_run_dir
-    from missionkit.sweep import failing, report
+    from missionkit.sweep import failed, poor, report
 
     target = out_dir if out_dir is not None else default_run_dir(f"{loaded.mission.name}-sweep")
     try:
@@ -430,7 +430,8 @@ def sweep(
     runs, interrupted = _sweep_into(target, file, seeds, overrides or [], workers, quiet)
     doc = {"mission": loaded.mission.name, "file": file, "overrides": overrides or []}
     doc |= {"seeds": [r["seed"] for r in runs], "focus": focus, "interrupted": interrupted}
-    doc |= {"report": dict(report(runs, focus)), "failing": failing(runs, focus)}
+    doc |= {"report": dict(report(runs, focus)), "failed": failed(runs)}
+    doc["poor"] = poor(runs, focus)
     (target / "report.json").write_text(json.dumps(doc, indent=1) + "\n", encoding="utf-8")
     if output_format is Format.json:
         print_plain(json.dumps(doc, indent=1))
@@ -496,6 +497,8 @@ def _print_sweep(doc: dict[str, Any], target: Path) -> None:
     from rich import box
     from rich.table import Table
 
+    from missionkit.sweep import GOOD_MEAN_REWARD
+
     seeds = doc["seeds"]
     span = f"{len(seeds)} seeds" + (" (interrupted)" if doc["interrupted"] else "")
     table = Table(title=f"{doc['mission']}: {span}", title_justify="left", box=box.SIMPLE_HEAD)
@@ -504,13 +507,22 @@ def _print_sweep(doc: dict[str, Any], target: Path) -> None:
     for measure, value in doc["report"].items():
         table.add_row(escape(measure), escape(value))
     out.print(table)
+    head = f"missionkit run {shlex.quote(doc['file'])} --seed "
     sets = "".join(f" --set {shlex.quote(o)}" for o in doc["overrides"])
-    for line in doc["failing"][:20]:
-        seed = line.split(":", 1)[0].removeprefix("seed ")
-        replay = f"missionkit run {shlex.quote(doc['file'])} --seed {seed}{sets}"
-        out.print(f"{escape(line)}   [dim]{escape(replay)}[/dim]")
-    if len(doc["failing"]) > 20:
-        out.print(f"... and {len(doc['failing']) - 20} more (report.json)")
+
+    def replay(seed: object) -> str:
+        return f"[dim]{escape(f'{head}{seed}{sets}')}[/dim]"
+
+    for line in doc["failed"][:20]:
+        out.print(f"{escape(line)}   {replay(line.split(':', 1)[0].removeprefix('seed '))}")
+    if len(doc["failed"]) > 20:
+        out.print(f"... and {len(doc['failed']) - 20} more (report.json)")
+    for ref, seeds in doc["poor"].items():
+        worst = ", ".join(f"{seed} ({mean:.2f})" for seed, mean in seeds[:8])
+        more = ", ..." if len(seeds) > 8 else ""
+        below = f"mean reward below {GOOD_MEAN_REWARD} in {doc['focus']}"
+        out.print(f"{escape(ref)}: {below} in {_count(len(seeds), 'run')}: seeds {worst}{more}")
+        out.print(f"  the worst: {replay(seeds[0][0])}")
     out.print(f"summaries: {escape(str(target / 'summaries.jsonl'))}")
 
 

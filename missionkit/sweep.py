@@ -147,19 +147,24 @@ def report(runs: Sequence[dict[str, Any]], focus: str | None = None) -> list[tup
     return rows
 
 
-def failing(runs: Sequence[dict[str, Any]], focus: str | None = None) -> list[str]:
-    """One line per run that did not succeed, or whose learned DOFs followed poorly in the
-    ``focus`` task: what to look at first."""
+def failed(runs: Sequence[dict[str, Any]]) -> list[str]:
+    """One line per run that did not succeed, naming the tasks that did not: what to look
+    at first."""
     lines = []
     for r in runs:
-        bad = [f"{t['name']} {t['outcome']}" for t in r["tasks"] if t["outcome"] != "success"]
-        if focus is not None:
-            for ref in r["learning"]:
-                m = task_mean(r, focus, ref)
-                if m is not None and m < GOOD_MEAN_REWARD:
-                    bad.append(f"{ref} mean reward {m:.2f} in {focus}")
-        if bad or r["outcome"] != "success":
-            lines.append(
-                f"seed {r['seed']}: {r['outcome']}" + (f" ({'; '.join(bad)})" if bad else "")
-            )
+        if r["outcome"] != "success":
+            bad = [f"{t['name']} {t['outcome']}" for t in r["tasks"] if t["outcome"] != "success"]
+            lines.append(f"seed {r['seed']}: {r['outcome']} ({', '.join(bad)})")
     return lines
+
+
+def poor(runs: Sequence[dict[str, Any]], focus: str) -> dict[str, list[tuple[int, float]]]:
+    """Per learned DOF, the runs (seed, mean reward) in which it earned less than
+    :data:`GOOD_MEAN_REWARD` in the ``focus`` task, worst first."""
+    out: dict[str, list[tuple[int, float]]] = {}
+    for r in runs:
+        for ref in r["learning"]:
+            m = task_mean(r, focus, ref)
+            if m is not None and m < GOOD_MEAN_REWARD:
+                out.setdefault(ref, []).append((int(r["seed"]), m))
+    return {ref: sorted(seeds, key=lambda p: p[1]) for ref, seeds in out.items()}

@@ -67,15 +67,13 @@ def test_a_sweep_runs_each_seed_as_run_would_and_reports_across_them(
     report = json.loads((out / "report.json").read_text())
     assert report["seeds"] == [0, 1, 2] and report["focus"] == "hold"
     assert report["interrupted"] is False
-    # the runs to look at first: each succeeded, so only those whose learners, 4.5 s into
-    # learning, earned a mean reward below 0.7 in the focus task
-    means = [[task_mean(r, "hold", ref) for ref in r["learning"]] for r in runs]
-    poor = [
-        r["seed"]
-        for r, m in zip(runs, means, strict=True)
-        if any(x < 0.7 for x in m if x is not None)
-    ]
-    assert [int(x.split(":")[0].removeprefix("seed ")) for x in report["failing"]] == poor
+    # each succeeded; the learners that, 4.5 s into learning, earned a mean reward below
+    # 0.7 in the focus task are listed per DOF, worst first
+    assert report["failed"] == []
+    for ref in runs[0]["learning"]:
+        means = [(r["seed"], task_mean(r, "hold", ref)) for r in runs]
+        low = sorted([(s, m) for s, m in means if m is not None and m < 0.7], key=lambda p: p[1])
+        assert [tuple(p) for p in report["poor"].get(ref, [])] == low
     assert report["report"]["missions that succeed"] == "3/3"
     assert report["report"]["collisions"] == "0"
     assert "missions that succeed" in output and "3/3" in output
@@ -95,7 +93,7 @@ def test_failing_seeds_exit_1_and_say_how_to_run_them_again(
     code, output = invoke("sweep", path, *args)
     assert code == 1
     for seed in (4, 5):
-        assert f"seed {seed}: failure (learn_yaw failure;" in output
+        assert f"seed {seed}: failure (learn_yaw failure)" in output
         replay = f"missionkit run {path} --seed {seed} --set tasks.0.timeout=6.9"
         assert replay in output
     assert "learn_yaw (failure): 2" in output
