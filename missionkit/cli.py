@@ -492,8 +492,8 @@ def _signals_interrupt() -> Iterator[None]:
 
 
 def _print_sweep(doc: dict[str, Any], target: Path) -> None:
-    """A sweep's report table, its seeds to look at (each with the command that replays it)
-    and where its summaries are."""
+    """A sweep's report table, the runs to look at (with the command that replays each) and
+    where its summaries are."""
     from rich import box
     from rich.table import Table
 
@@ -517,12 +517,12 @@ def _print_sweep(doc: dict[str, Any], target: Path) -> None:
         out.print(f"{escape(line)}   {replay(line.split(':', 1)[0].removeprefix('seed '))}")
     if len(doc["failed"]) > 20:
         out.print(f"... and {len(doc['failed']) - 20} more (report.json)")
-    for ref, seeds in doc["poor"].items():
-        worst = ", ".join(f"{seed} ({mean:.2f})" for seed, mean in seeds[:8])
-        more = ", ..." if len(seeds) > 8 else ""
+    for ref, low in doc["poor"].items():
+        worst = ", ".join(f"{seed} ({mean:.2f})" for seed, mean in low[:8])
+        more = ", ..." if len(low) > 8 else ""
         below = f"mean reward below {GOOD_MEAN_REWARD} in {doc['focus']}"
-        out.print(f"{escape(ref)}: {below} in {_count(len(seeds), 'run')}: seeds {worst}{more}")
-        out.print(f"  the worst: {replay(seeds[0][0])}")
+        out.print(f"{escape(ref)}: {below} in {_count(len(low), 'run')}: seeds {worst}{more}")
+        out.print(f"  the worst: {replay(low[0][0])}")
     out.print(f"summaries: {escape(str(target / 'summaries.jsonl'))}")
 
 
