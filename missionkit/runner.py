@@ -12,7 +12,7 @@ import itertools
 import math
 import threading
 import time
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from datetime import datetime
 from pathlib import Path
@@ -20,7 +20,7 @@ from typing import Any
 
 import numpy as np
 
-from missionkit.behaviors.base import Observation
+from missionkit.behaviors.base import Observation, derive_seed
 from missionkit.behaviors.layer import BehaviorLayer
 from missionkit.coordination import Coordinator, Response, build_coordinator, compile_tree
 from missionkit.deliberative import (
@@ -118,6 +118,7 @@ class _DofRecord:
     iterations: int = 0
     adapting: int = 0
     converged_at: int | None = None
+    relearned: int = 0  # times a retry started it over (a task's ``relearn``)
     learning: RewardWindow = field(default_factory=lambda: RewardWindow(CONVERGENCE_WINDOW))
 
 
@@ -387,6 +388,17 @@ class MissionRun:
             "task_end", task=task.name, attempt=task.attempt, outcome=end.outcome, reason=end.reason
         )
 
+    def _relearn(self, refs: Sequence[str], attempt: int) -> None:
+        """Before a retry of a task that says ``relearn``: the DOFs it learns start over,
+        each from weights seeded by the run's seed, its name and the attempt (the same run
+        again gives the same weights)."""
+        for ref in refs:
+            self.layer.unit(ref).relearn(derive_seed(self.seed, ref, f"attempt {attempt}"))
+            rec = self.records[ref]
+            rec.learning = RewardWindow(rec.learning.window)  # its rewards so far are another's
+            rec.relearned += 1
+            self._event("relearn", dof=ref, attempt=attempt)
+
     def _event(self, kind: str, **fields: Any) -> None:
         if self.dir is not None:
             self.dir.event(self.t, kind, **fields)
@@ -441,8 +453,10 @@ class MissionRun:
         self.wall_start = time.perf_counter()
         outcome = "success"
         try:
-            for index in range(len(self.mission.tasks)):
+            for index, spec in enumerate(self.mission.tasks):
                 for attempt in itertools.count(1):
+                    if attempt > 1 and spec.relearn:
+                        self._relearn(spec.learn, attempt)
                     task = self._start_task(index, attempt)
                     end = self._run_task(task, on_step)
                     self._end_task(task, end)
@@ -524,6 +538,7 @@ class MissionRun:
                 "iterations_to_converge": rec.converged_at,
                 "learning_iterations": rec.iterations,
                 "adapting_iterations": rec.adapting,
+                "relearned": rec.relearned,
                 "final_mean_reward": None if math.isnan(final) else round(final, 4),
                 "diverged": self.layer.divergence_reason(ref),
             }

@@ -187,6 +187,41 @@ def test_a_failed_task_is_retried_from_its_start(write_mission: Any, tmp_path: P
     assert ["find", "failure", "0.0"] in rows and ["find", "#2", "failure"] in rows
 
 
+def test_a_retry_that_relearns_starts_the_learning_dofs_over(
+    write_mission: Any, tmp_path: Path
+) -> None:
+    """The same run again gives the same fresh weights; the retry's are not the first
+    attempt's, and its samples start from none."""
+    learn = {**LEARN_YAW[0], "until": [{"converged": YAW}], "timeout": 6.5, "retries": 1}
+    checkpoints: dict[bool, list[Any]] = {}
+    for relearn in (False, True):
+        path = write_mission([{**learn, "relearn": relearn}])
+        run = MissionRun(load_mission(path), RunOptions(out=tmp_path / f"run{relearn}"))
+        seen: list[Any] = []
+
+        def on_step(r: MissionRun, seen: list[Any] = seen) -> None:
+            unit = r.layer.unit(YAW)
+            seen.append((r.task.attempt if r.task else 0, len(unit.learner.database)))
+
+        result = run.run(on_step=on_step)
+        assert [t["attempt"] for t in result.summary["tasks"]] == [1, 2]
+        assert result.summary["learning"][YAW]["relearned"] == (1 if relearn else 0)
+        first_of_second = next(n for attempt, n in seen if attempt == 2)
+        last_of_first = [n for attempt, n in seen if attempt == 1][-1]
+        assert last_of_first > 5
+        assert (first_of_second <= 1) == relearn  # a new database fills from its first sample
+        checkpoints[relearn] = [SONQL.load(tmp_path / f"run{relearn}" / "weights" / f"{YAW}.pt")]
+    grid = q_grid()
+    # a relearn that did nothing would leave the two runs the same
+    assert not np.array_equal(checkpoints[False][0].q(*grid), checkpoints[True][0].q(*grid))
+    again = MissionRun(load_mission(path), RunOptions(out=tmp_path / "again")).run()
+    assert without_wall_times(again.summary) == without_wall_times(result.summary)
+    events = [
+        json.loads(x) for x in (tmp_path / "runTrue" / "events.jsonl").read_text().splitlines()
+    ]
+    assert [(e["dof"], e["attempt"]) for e in events if e["event"] == "relearn"] == [(YAW, 2)]
+
+
 @pytest.mark.parametrize(("on_failure", "outcome"), [("stop", "failure"), ("continue", "success")])
 def test_a_task_failing_every_attempt_stops_the_mission_unless_it_may_fail(
     write_mission: Any, on_failure: str, outcome: str

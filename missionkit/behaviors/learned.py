@@ -21,6 +21,7 @@ Importing this module does not import torch: the learners are built on construct
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import os
 from collections.abc import Callable, Mapping
@@ -190,6 +191,15 @@ class LearnedDof:
                 f"{len(self.state_vars)} ({', '.join(self.state_vars)})"
             )
         self._learner = learner
+
+    def relearn(self, seed: int) -> None:
+        """Start learning over: fresh weights (from ``seed``) and an empty database, the
+        DOF's own settings otherwise. Not while its learner runs in the background."""
+        from missionkit.learning.sonql import SONQL
+
+        self.settings = dataclasses.replace(self.settings, seed=seed)
+        self._learner = SONQL(self.settings)
+        self.reset()
 
     def load_weights(self, path: str | os.PathLike[str]) -> None:
         """Replace the learner by a checkpoint written by ``SONQL.save``: its weights,

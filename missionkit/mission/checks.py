@@ -381,14 +381,7 @@ class _Checker:
                 (*path, "name"),
                 f"task '{task.name}' never ends: give it 'until' conditions or a 'timeout'",
             )
-        if task.timeout is None:  # only a timeout fails a task
-            for key in ("retries", "on_failure"):
-                if key in task.model_fields_set:
-                    self.warn(
-                        (*path, key),
-                        f"task '{task.name}' has no timeout, so it never fails: "
-                        f"'{key}' never applies",
-                    )
+        self.failure_handling(path, task)
         if task.behaviors is not None:
             for j, name in enumerate(task.behaviors):
                 if self.declared(name, (*path, "behaviors", j)) and name not in self.m.priority:
@@ -412,6 +405,24 @@ class _Checker:
             for j, cond in enumerate(task.until):
                 self.reachable(cond, task.timeout, (*path, "until", j))
         self.events(path, task)
+
+    def failure_handling(self, path: Path, task: Task) -> None:
+        """What a task says to do when it fails: only a timeout fails a task, only a retry
+        relearns, and only the DOFs it learns."""
+        if task.timeout is None:
+            for key in ("retries", "on_failure", "relearn"):
+                if key in task.model_fields_set:
+                    self.warn(
+                        (*path, key),
+                        f"task '{task.name}' has no timeout, so it never fails: "
+                        f"'{key}' never applies",
+                    )
+        elif task.relearn and not task.retries:
+            self.warn(
+                (*path, "relearn"), "the task is never retried (no 'retries'): it never applies"
+            )
+        elif task.relearn and not task.learn:
+            self.warn((*path, "relearn"), "the task learns no DOF ('learn'): nothing to relearn")
 
     def condition(self, at: Path, task: Task, cond: BaseModel, listed_in: dict[str, str]) -> None:
         """One end condition: what it names exists and runs in the task, and can hold.

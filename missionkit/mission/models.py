@@ -592,6 +592,11 @@ class Task(StrictModel):
         "this many more times, as an operator would; learned DOFs keep what they learned. "
         "An aborted task is never retried.",
     )
+    relearn: bool = Field(
+        False,
+        description="Each retry starts the DOFs this task learns again from fresh weights and "
+        "an empty database, as an operator restarts a learner stuck in a bad policy.",
+    )
     on_failure: Literal["stop", "continue"] = Field(
         "stop",
         description="When the task has failed on every attempt: 'stop' ends the mission as "
