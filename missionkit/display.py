@@ -132,10 +132,18 @@ def _short(ref: str, refs: list[str]) -> str:
 def summary_table(summary: dict[str, Any]) -> Group:
     outcome = summary["outcome"]
     refs = list(summary["learning"])
+    failed = sum(t["outcome"] == "failure" for t in summary["tasks"])
     title = Text.assemble(
         (f"{summary['mission']}", "bold"),
         f"  seed {summary['seed']}  ",
         (outcome, _OUTCOME_STYLE.get(outcome, "")),
+        # a success with failed tasks in it: retried, or allowed to fail (on_failure)
+        (
+            f"  ({failed} failed, retried or allowed to fail)"
+            if failed and outcome == "success"
+            else "",
+            "dim",
+        ),
     )
     tasks = Table(title="tasks", title_justify="left", header_style="bold", box=box.SIMPLE_HEAD)
     tasks.add_column("task", no_wrap=True)

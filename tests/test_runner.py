@@ -183,8 +183,11 @@ def test_a_failed_task_is_retried_from_its_start(write_mission: Any, tmp_path: P
     assert {"find (attempt 1 of 21)", f"find (attempt {len(finds)} of 21)", "hold"} <= labels
     console = Console(record=True, width=120)
     console.print(summary_table(result.summary))
-    rows = [line.split()[:3] for line in console.export_text().splitlines()]
+    text = console.export_text()
+    rows = [line.split()[:3] for line in text.splitlines()]
     assert ["find", "failure", "0.0"] in rows and ["find", "#2", "failure"] in rows
+    failed = len(finds) - 1
+    assert f"success  ({failed} failed, retried or allowed to fail)" in text.splitlines()[0]
 
 
 def test_a_retry_that_relearns_starts_the_learning_dofs_over(
