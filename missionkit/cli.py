@@ -71,6 +71,8 @@ class Format(StrEnum):
     json = "json"
 
 
+MissionFile = Annotated[str, typer.Argument(metavar="FILE", help="Mission file.")]
+
 SetOption = Annotated[
     list[str] | None,
     typer.Option(
@@ -259,7 +261,7 @@ def _load_or_exit(
 
 @app.command()
 def tree(
-    file: Annotated[str, typer.Argument(metavar="FILE", help="Mission file.")],
+    file: MissionFile,
     task: Annotated[
         str | None, typer.Option("--task", help="The tree of one task's active behaviors.")
     ] = None,
@@ -283,7 +285,7 @@ def tree(
 
 @app.command()
 def run(
-    file: Annotated[str, typer.Argument(metavar="FILE", help="Mission file.")],
+    file: MissionFile,
     seed: Annotated[
         int | None,
         typer.Option("--seed", min=0, help="Seed of the run (default: the mission's)."),
@@ -365,7 +367,7 @@ def parse_seeds(text: str) -> list[int]:
 
 @app.command()
 def sweep(
-    file: Annotated[str, typer.Argument(metavar="FILE", help="Mission file.")],
+    file: MissionFile,
     seeds_text: Annotated[
         str, typer.Option("--seeds", metavar="SEEDS", help="Seeds: 0-15, 3,7,9 or 0-9,100-109.")
     ] = "0-15",

@@ -282,7 +282,7 @@ class VehicleProfile(StrictModel):
 
     def _velocity_loop_problems(self, d: Dof) -> list[Problem]:
         plant, g = self._plant(d), self.control.velocity[d]
-        gains = st.Gains(g.kp, g.ki, g.kd)
+        gains = st.Gains.of(g)
         if st.stable(st.velocity_loop(plant, gains)):
             return []
         mass, what = self._inertia(d)
@@ -311,8 +311,7 @@ class VehicleProfile(StrictModel):
     def _depth_loop_problems(self) -> list[Problem]:
         depth, v = self.control.depth, self.control.velocity["z"]
         assert depth is not None
-        plant, pid = self._plant("z"), st.Gains(v.kp, v.ki, v.kd)
-        gains = st.Gains(depth.kp, depth.ki, depth.kd)
+        plant, pid, gains = self._plant("z"), st.Gains.of(v), st.Gains.of(depth)
         s = st.largest_stable_scale(lambda s: st.depth_loop(plant, pid, gains.scaled(s)))
         if s >= 1.0:
             return []

@@ -17,8 +17,18 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from typing import Protocol
 
 Matrix = list[list[float]]
+
+
+class _PidLike(Protocol):
+    @property
+    def kp(self) -> float: ...
+    @property
+    def ki(self) -> float: ...
+    @property
+    def kd(self) -> float: ...
 
 
 @dataclass(frozen=True)
@@ -26,6 +36,11 @@ class Gains:
     kp: float
     ki: float = 0.0
     kd: float = 0.0
+
+    @classmethod
+    def of(cls, pid: _PidLike) -> Gains:
+        """The gains of a profile's ``PidGains`` (anything with kp, ki and kd)."""
+        return cls(float(pid.kp), float(pid.ki), float(pid.kd))
 
     def scaled(self, s: float) -> Gains:
         return Gains(self.kp * s, self.ki * s, self.kd * s)
