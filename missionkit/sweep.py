@@ -9,6 +9,7 @@ seeds (the ``missionkit sweep`` table, ``benchmarks/reproduce.py``'s markdown).
 from __future__ import annotations
 
 import collections
+import math
 import signal
 import statistics
 from collections.abc import Iterable, Iterator, Sequence
@@ -85,6 +86,27 @@ def task_mean(summary: dict[str, Any], task: str, ref: str) -> float | None:
     return None
 
 
+def interval(k: int, n: int, z: float = 1.96) -> tuple[float, float]:
+    """The Wilson score interval (95% for the default ``z``) of a success rate seen as ``k``
+    of ``n``: what "every seed" of ``n`` tried says of the next one (1024/1024 still allows
+    0.4% failures), and whether two counts differ by more than seed noise."""
+    if n <= 0:
+        raise ValueError("an interval needs at least one run")
+    p, z2 = k / n, z * z
+    scale = 1 + z2 / n
+    center = (p + z2 / (2 * n)) / scale
+    half = z * math.sqrt(p * (1 - p) / n + z2 / (4 * n * n)) / scale
+    return max(0.0, center - half), min(1.0, center + half)
+
+
+def share(k: int, n: int) -> str:
+    """``k/n`` with its 95% interval, as the report shows every count."""
+    lo, hi = interval(k, n)
+    width = 100 * (hi - lo)  # in percent; two significant digits of it shown
+    digits = max(0, min(3, 1 - math.floor(math.log10(width))))
+    return f"{k}/{n} (95% interval {100 * lo:.{digits}f}-{100 * hi:.{digits}f}%)"
+
+
 def _stats(values: Sequence[float]) -> str:
     return f"median {statistics.median(values):.0f}, max {max(values):.0f}" if values else "-"
 
@@ -96,7 +118,7 @@ def report(runs: Sequence[dict[str, Any]], focus: str | None = None) -> list[tup
     n = len(runs)
     if not n:
         return [("runs", "0")]
-    rows = [("missions that succeed", f"{sum(r['outcome'] == 'success' for r in runs)}/{n}")]
+    rows = [("missions that succeed", share(sum(r["outcome"] == "success" for r in runs), n))]
     ended = collections.Counter(
         f"{t['name']} ({t['outcome']})"
         for r in runs
@@ -113,7 +135,7 @@ def report(runs: Sequence[dict[str, Any]], focus: str | None = None) -> list[tup
         rows.append(
             (
                 f"{ref}: converged (mean20 >= 0.8)",
-                f"{len(conv)}/{n}, within {WITHIN_ITERATIONS} iterations {within}/{n}; "
+                f"{len(conv)}/{n}, within {WITHIN_ITERATIONS} iterations {share(within, n)}; "
                 f"{_stats(conv)}",
             )
         )
@@ -126,7 +148,7 @@ def report(runs: Sequence[dict[str, Any]], focus: str | None = None) -> list[tup
                 (
                     f"{ref}: mean reward in {focus}",
                     f"median {statistics.median(means):.2f}, >= {GOOD_MEAN_REWARD} in "
-                    f"{good}/{len(means)}",
+                    f"{share(good, len(means))}",
                 )
             )
     walls = [w for r in runs if (w := r["safety"]["min_wall_distance_m"]) is not None]

@@ -13,7 +13,7 @@ from test_cli_run import interrupt, invoke
 from typer.testing import CliRunner
 
 from missionkit.cli import app, parse_seeds
-from missionkit.sweep import run_seed, task_mean
+from missionkit.sweep import run_seed, share, task_mean
 
 WALL_FIELDS = ("wall_time_s", "real_time_factor")
 
@@ -74,7 +74,7 @@ def test_a_sweep_runs_each_seed_as_run_would_and_reports_across_them(
         means = [(r["seed"], task_mean(r, "hold", ref)) for r in runs]
         low = sorted([(s, m) for s, m in means if m is not None and m < 0.7], key=lambda p: p[1])
         assert [tuple(p) for p in report["poor"].get(ref, [])] == low
-    assert report["report"]["missions that succeed"] == "3/3"
+    assert report["report"]["missions that succeed"] == share(3, 3)
     assert report["report"]["collisions"] == "0"
     assert "missions that succeed" in output and "3/3" in output
     assert "warning" not in output  # --quiet
@@ -161,7 +161,7 @@ def test_an_interrupted_sweep_keeps_and_reports_the_runs_done(
     assert [r["seed"] for r in runs] == list(range(len(runs)))
     doc = json.loads(stdout)
     assert doc["interrupted"] is True and doc["seeds"] == [r["seed"] for r in runs]
-    assert doc["report"]["missions that succeed"] == f"{len(runs)}/{len(runs)}"
+    assert doc["report"]["missions that succeed"] == share(len(runs), len(runs))
 
 
 def test_a_sweep_shows_the_missions_warnings(write_mission: Any, tmp_path: Path) -> None:

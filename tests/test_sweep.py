@@ -8,7 +8,7 @@ from typing import Any
 import pytest
 
 from missionkit.mission.errors import Diagnostic, MissionInvalid
-from missionkit.sweep import sweep, task_mean
+from missionkit.sweep import interval, share, sweep, task_mean
 
 TASKS = [
     {
@@ -50,3 +50,25 @@ def test_mission_invalid_survives_a_process_boundary() -> None:
     error = MissionInvalid(problems)
     back = pickle.loads(pickle.dumps(error))
     assert back.diagnostics == error.diagnostics and str(back) == str(error)
+
+
+@pytest.mark.parametrize(("k", "n"), [(0, 1), (3, 3), (5, 8), (1018, 1023), (4083, 4093)])
+def test_the_interval_of_a_count_is_wilsons(k: int, n: int) -> None:
+    # Wilson's bounds are the rates p at which the seen rate is z standard errors away:
+    # (k/n - p)^2 = z^2 p (1 - p) / n, except where the interval meets 0 or 1.
+    z = 1.96
+    lo, hi = interval(k, n)
+    assert 0.0 <= lo < k / n <= hi <= 1.0 or 0.0 == lo == k / n < hi
+    for p in (lo, hi):
+        if 0.0 < p < 1.0:
+            assert (k / n - p) ** 2 == pytest.approx(z * z * p * (1 - p) / n, rel=1e-9)
+    if k == n:  # no failure seen: the lower bound is n / (n + z^2)
+        assert hi == 1.0 and lo == pytest.approx(n / (n + z * z))
+    more = interval(4 * k, 4 * n)  # the same rate seen over more runs: narrower
+    assert more[1] - more[0] < hi - lo
+
+
+def test_every_one_of_1024_seeds_still_allows_a_failure_rate() -> None:
+    assert share(1024, 1024) == "1024/1024 (95% interval 99.63-100.00%)"
+    with pytest.raises(ValueError):
+        interval(0, 0)
