@@ -13,7 +13,7 @@ import io
 import json
 import shlex
 import sys
-from collections.abc import Collection, Iterator
+from collections.abc import Callable, Collection, Iterator
 from enum import StrEnum
 from pathlib import Path
 from typing import TYPE_CHECKING, Annotated, Any
@@ -461,7 +461,7 @@ def _sweep_into(
     runs: list[dict[str, Any]] = []
     progress = contextlib.nullcontext() if quiet else out.status("")
     summaries = (target / "summaries.jsonl").open("w", encoding="utf-8")
-    with summaries, progress as status, _signals_interrupt():
+    with summaries, progress as status, _on_signals(_raise_interrupt):
         try:
             for summary in iter_sweep(file, seeds, overrides, workers or os.cpu_count() or 1):
                 runs.append(summary)
@@ -476,21 +476,22 @@ def _sweep_into(
 
 
 @contextlib.contextmanager
-def _signals_interrupt() -> Iterator[None]:
-    """SIGINT and SIGTERM stop a sweep between runs (those done are kept and reported),
-    even in a process started with SIGINT ignored (a background job of a shell), where
-    Python would not turn it into KeyboardInterrupt."""
+def _on_signals(handler: Callable[[int, object], None]) -> Iterator[None]:
+    """SIGINT and SIGTERM go to ``handler`` inside the block (the previous handlers after),
+    also in a process started with SIGINT ignored (a background job of a shell)."""
     import signal
 
-    def interrupt(signum: int, frame: object) -> None:
-        raise KeyboardInterrupt
-
-    previous = {s: signal.signal(s, interrupt) for s in (signal.SIGINT, signal.SIGTERM)}
+    previous = {s: signal.signal(s, handler) for s in (signal.SIGINT, signal.SIGTERM)}
     try:
         yield
     finally:
-        for s, handler in previous.items():
-            signal.signal(s, handler)
+        for s, restore in previous.items():
+            signal.signal(s, restore)
+
+
+def _raise_interrupt(signum: int, frame: object) -> None:
+    """A signal stops a sweep between runs (those done are kept and reported)."""
+    raise KeyboardInterrupt
 
 
 def _print_sweep(doc: dict[str, Any], target: Path) -> None:
@@ -594,13 +595,7 @@ def _print_summary(summary: dict[str, Any], run_dir: Path) -> None:
 
 def _run_with_signals(mission_run: Any, quiet: bool) -> Any:
     """Run with SIGINT/SIGTERM ending the run cleanly (outcome ``interrupted``, exit 130)."""
-    import signal
-
-    def stop(signum: int, frame: object) -> None:
-        mission_run.request_stop()
-
-    previous = {s: signal.signal(s, stop) for s in (signal.SIGINT, signal.SIGTERM)}
-    try:
+    with _on_signals(lambda signum, frame: mission_run.request_stop()):
         if quiet:
             return mission_run.run()
         from missionkit.display import LiveView, TaskLog
@@ -608,9 +603,6 @@ def _run_with_signals(mission_run: Any, quiet: bool) -> Any:
         view = LiveView(out, mission_run) if out.is_terminal else TaskLog(out)
         with view:
             return mission_run.run(on_step=view)
-    finally:
-        for s, handler in previous.items():
-            signal.signal(s, handler)
 
 
 def main() -> None:

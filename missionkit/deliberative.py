@@ -9,11 +9,12 @@ task is over and why.
 from __future__ import annotations
 
 import math
-from collections import deque
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Literal
 
+from missionkit.behaviors.learned import RewardWindow
+from missionkit.coordination import priority_for
 from missionkit.mission.models import (
     AllCond,
     CollisionCond,
@@ -53,32 +54,6 @@ class StepFacts:
     done: frozenset[str] = frozenset()
 
 
-@dataclass
-class RewardWindow:
-    """The last ``window`` rewards of one DOF (the papers' Fig. 17/12 convergence measure)."""
-
-    window: int
-    values: deque[float] = field(default_factory=deque)
-
-    def push(self, r: float) -> None:
-        self.values.append(r)
-        if len(self.values) > self.window:
-            self.values.popleft()
-
-    @property
-    def full(self) -> bool:
-        return len(self.values) >= self.window
-
-    @property
-    def mean(self) -> float | None:
-        return sum(self.values) / len(self.values) if self.values else None
-
-    def reached(self, threshold: float) -> bool:
-        """Full, and its mean at or above ``threshold``: the convergence rule."""
-        m = self.mean
-        return self.full and m is not None and m >= threshold
-
-
 def active_command(commands: Sequence[TeleopCommand], t: float) -> TeleopCommand | None:
     """The scripted operator command running at time ``t`` (on the commands' own clock)."""
     for cmd in commands:
@@ -106,15 +81,11 @@ class ActiveTask:
         self.lost_streak = 0
         self.collisions = 0
         self.min_wall = math.inf  # the true hull-to-wall distance, after each step
-        order = task.behaviors if task.behaviors is not None else mission.priority
-        wanted = set(order)
+        self.unseen_steps = 0  # steps that ended with the target out of view
+        self.losses = 0  # times the target went out of view after a step that saw it
         #: Active behaviors, highest priority first (the HHCN tree of this task).
-        self.priority: list[str] = [b for b in mission.priority if b in wanted]
-        self.modes: dict[str, DofMode] = {
-            f"{name}.{dof}": task.dof_mode(f"{name}.{dof}")
-            for name, spec in mission.behaviors.items()
-            for dof in getattr(spec, "dofs", {}) or {}
-        }
+        self.priority: list[str] = priority_for(mission, task)
+        self.modes: dict[str, DofMode] = {ref: task.dof_mode(ref) for ref in mission.learned_dofs()}
         #: The learned DOFs that act in this task (their behavior coordinated, not idle):
         #: those whose rewards say how the task went. A behavior stepped only for another's
         #: sake (the target following a recovery complements) earns rewards it did not act on.
@@ -186,6 +157,8 @@ class ActiveTask:
             self.seen_streak += 1
             self.lost_streak = 0
         else:
+            self.unseen_steps += 1
+            self.losses += self.seen_streak > 0
             self.lost_streak += 1
             self.seen_streak = 0
         for ref, r in facts.rewards.items():

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import time
 from types import TracebackType
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from rich import box
 from rich.console import Console, Group
@@ -14,7 +14,8 @@ from rich.panel import Panel
 from rich.table import Table
 from rich.text import Text
 
-from missionkit.runner import MissionRun, RunStatus
+if TYPE_CHECKING:  # `missionkit show` needs neither the simulator nor numpy
+    from missionkit.runner import MissionRun, RunStatus
 
 _OUTCOME_STYLE = {
     "success": "green",
@@ -190,29 +191,19 @@ def summary_table(summary: dict[str, Any]) -> Group:
 def events_timeline(events: list[dict[str, Any]]) -> Table:
     """A run's ``events.jsonl`` as a person reads it: each task's start and end (with how
     often and how long the target was out of view in it), convergence, collisions and
-    divergence as they happened; the flicker of target lost/found condensed per task."""
+    divergence as they happened; the flicker of target lost/found left out (each task's end
+    counts it)."""
     table = Table(title="events", title_justify="left", header_style="bold", box=box.SIMPLE_HEAD)
     table.add_column("t", justify="right", no_wrap=True)
     table.add_column("what happened", overflow="fold")
-    # A run starts without the target in view (its first sighting is an event); a run
-    # without any sighting event says nothing of it (a vehicle without a camera).
-    sighted = any(e["event"] in ("target_found", "target_lost") for e in events)
-    lost_at: float | None = 0.0 if sighted else None
-    lost, lost_s = 0, 0.0
     for e in events:
         t, kind = float(e["t"]), e["event"]
         text: Text | str | None = None
         if kind == "task_start":
-            lost, lost_s = 0, 0.0
-            lost_at = lost_at if lost_at is None else t  # still out of view
             again = f" (attempt {e['attempt']})" if e.get("attempt", 1) > 1 else ""
             text = f"{e['task']}{again} starts, until {e['end']}"
-        elif kind == "target_lost":
-            lost, lost_at = lost + 1, t
-        elif kind == "target_found" and lost_at is not None:
-            lost_s, lost_at = lost_s + t - lost_at, None
         elif kind == "task_end":
-            out_of_view = lost_s + (t - lost_at if lost_at is not None else 0.0)
+            out_of_view, lost = e.get("target_unseen_s", 0.0), e.get("target_lost", 0)
             times = {0: "", 1: ", lost once"}.get(lost, f", lost {lost} times")
             seen = f"; target out of view {out_of_view:.1f} s{times}" if out_of_view else ""
             outcome = e["outcome"]
@@ -227,6 +218,10 @@ def events_timeline(events: list[dict[str, Any]]) -> Table:
             text = Text(f"collision with the tank ({e['total']} so far)", style="red")
         elif kind == "divergence":
             text = Text(f"{e['dof']} stopped learning: {e['reason']}", style="red")
+        elif kind == "learner_error":
+            text = Text(f"{e['dof']}'s learning thread failed: {e['error']}", style="red")
+        elif kind == "relearn":
+            text = f"{e['dof']} starts learning over (attempt {e['attempt']})"
         if text is not None:
             table.add_row(f"{t:.1f} s", text)
     return table

@@ -1,13 +1,15 @@
 """The mission runner: the hybrid architecture of the papers, one behavior step at a time.
 
-``run_mission`` is a pure function of (mission, seed): every random number comes from
-generators seeded from it, and the wall clock only paces ``realtime`` runs. The loop in
+In the fast mode (the default) ``run_mission`` is a pure function of (mission, seed):
+every random number comes from generators seeded from it. ``realtime`` runs pace the steps
+by the wall clock and learn in threads, so they are not repeatable. The loop in
 :meth:`MissionRun._behavior_step` is the data path of the 000 paper's Fig. 1, top to bottom:
 sensors -> behaviors -> coordinator -> low-level control -> vehicle -> world.
 """
 
 from __future__ import annotations
 
+import contextlib
 import itertools
 import math
 import threading
@@ -22,10 +24,10 @@ import numpy as np
 
 from missionkit.behaviors.base import Observation, derive_seed
 from missionkit.behaviors.layer import BehaviorLayer
+from missionkit.behaviors.learned import RewardWindow
 from missionkit.coordination import Coordinator, Response, build_coordinator, compile_tree
 from missionkit.deliberative import (
     ActiveTask,
-    RewardWindow,
     StepFacts,
     TaskEnd,
     active_command,
@@ -110,9 +112,9 @@ class _DofRecord:
     """Per learned DOF bookkeeping for the summary (independent of any one task).
 
     ``iterations`` counts SONQL iterations: learning samples assembled while the DOF
-    learns (the target seen in both frames), as the papers count them; ``adapting`` the
-    samples of the tasks in which it adapts (kept apart: they are not the papers'
-    learning period).
+    learns (the target seen in both frames), as the papers count them, since the DOF last
+    started over (a task's ``relearn``); ``adapting`` the samples of the tasks in which it
+    adapts (kept apart: they are not the papers' learning period).
     """
 
     iterations: int = 0
@@ -120,6 +122,10 @@ class _DofRecord:
     converged_at: int | None = None
     relearned: int = 0  # times a retry started it over (a task's ``relearn``)
     learning: RewardWindow = field(default_factory=lambda: RewardWindow(CONVERGENCE_WINDOW))
+    #: the mean of its last 20 rewards when a task that stepped it ended (a later task
+    #: that does not run its behavior starts its window empty)
+    last_mean: float = math.nan
+    background_error: str | None = None  # its learning thread's crash (realtime mode)
 
 
 _NOBODY: frozenset[str] = frozenset()
@@ -380,12 +386,25 @@ class MissionRun:
             "collisions": task.collisions,
             "min_wall_distance_m": round(task.min_wall, 6) if task.steps else None,
         }
+        if self.camera is not None:  # the learned DOFs' rewards count the frames that see it
+            result["target_unseen_s"] = round(task.unseen_steps * self.period, 6)
+            result["target_lost"] = task.losses
         means = task.mean_rewards()
         if means:
             result["mean_reward"] = means
         self.task_results.append(result)
+        for ref, rec in self.records.items():
+            mean = self.layer.dof_telemetry(ref).mean_reward
+            if not math.isnan(mean):
+                rec.last_mean = mean
+        seen = {k: result[k] for k in ("target_unseen_s", "target_lost") if k in result}
         self._event(
-            "task_end", task=task.name, attempt=task.attempt, outcome=end.outcome, reason=end.reason
+            "task_end",
+            task=task.name,
+            attempt=task.attempt,
+            outcome=end.outcome,
+            reason=end.reason,
+            **seen,
         )
 
     def _relearn(self, refs: Sequence[str], attempt: int) -> None:
@@ -395,7 +414,9 @@ class MissionRun:
         for ref in refs:
             self.layer.unit(ref).relearn(derive_seed(self.seed, ref, f"attempt {attempt}"))
             rec = self.records[ref]
-            rec.learning = RewardWindow(rec.learning.window)  # its rewards so far are another's
+            # what it learned and converged to so far was another learner's
+            rec.learning = RewardWindow(rec.learning.window)
+            rec.iterations, rec.converged_at = 0, None
             rec.relearned += 1
             self._event("relearn", dof=ref, attempt=attempt)
 
@@ -469,15 +490,32 @@ class MissionRun:
                     break
         except BaseException as e:  # a crashed run must not leave a "success" summary
             outcome = "interrupted" if isinstance(e, KeyboardInterrupt) else "failure"
+            self._end_open_task(e)
             raise
         finally:
             self.layer.set_background(False)
             summary = self.summary(outcome)
             if self.dir is not None:
-                self.layer.save_weights(self.dir.weights_dir)
-                self.dir.summary(summary)
-                self.dir.close()
+                # each file is written even if one before it fails (a full disk loses the
+                # weights, not the summary); the first error is the one raised
+                with contextlib.ExitStack() as files:
+                    files.callback(self.dir.close)
+                    files.callback(self.dir.summary, summary)
+                    self.layer.save_weights(self.dir.weights_dir)
         return RunResult(summary, out)
+
+    def _end_open_task(self, error: BaseException) -> None:
+        """The task a crash (or Ctrl-C outside the CLI's handlers) stopped midway, ended in
+        the record with why, as a signal's interruption is."""
+        if self.task is None or len(self.task_results) == len(self.tasks_run):
+            return  # between tasks
+        if isinstance(error, KeyboardInterrupt):
+            end = TaskEnd("interrupted", "interrupted")
+        else:
+            end = TaskEnd("failure", f"the run crashed: {type(error).__name__}: {error}")
+        # recording it must not hide the error itself (the events file may be what failed)
+        with contextlib.suppress(Exception):
+            self._end_task(self.task, end)
 
     def _run_task(self, task: ActiveTask, on_step: Callable[[MissionRun], None] | None) -> TaskEnd:
         for motion in task.due_motions(self.t):
@@ -501,6 +539,8 @@ class MissionRun:
                 self._event("collision", count=facts.new_collisions, total=self.collisions)
             for ref in self.layer.newly_diverged():
                 self._event("divergence", dof=ref, reason=self.layer.divergence_reason(ref))
+            if self.options.realtime:
+                self._learner_errors()
             if self.dir is not None and row is not None:
                 self.dir.row(row)
             if on_step is not None:
@@ -523,6 +563,15 @@ class MissionRun:
                 rec.converged_at = rec.iterations
                 self._event("converged", dof=ref, iterations=rec.iterations)
 
+    def _learner_errors(self) -> None:
+        """A learning thread that crashed, once, as an event and in the summary: the DOF
+        acts on from its last good weights, as on the vehicle, but learns no more."""
+        for ref, rec in self.records.items():
+            error = self.layer.unit(ref).learner.background_error
+            if error is not None and rec.background_error is None:
+                rec.background_error = f"{type(error).__name__}: {error}"
+                self._event("learner_error", dof=ref, error=rec.background_error)
+
     def _pace(self) -> None:
         ahead = self.t - (time.perf_counter() - self.wall_start)
         if ahead > 0:
@@ -534,6 +583,8 @@ class MissionRun:
         for ref in self.learned:
             rec = self.records[ref]
             final = self.layer.dof_telemetry(ref).mean_reward  # last 20 rewards, NaN if none
+            if math.isnan(final):  # its behavior did not run in the last task
+                final = rec.last_mean
             learning[ref] = {
                 "iterations_to_converge": rec.converged_at,
                 "learning_iterations": rec.iterations,
@@ -542,6 +593,8 @@ class MissionRun:
                 "final_mean_reward": None if math.isnan(final) else round(final, 4),
                 "diverged": self.layer.divergence_reason(ref),
             }
+            if rec.background_error is not None:
+                learning[ref]["learner_error"] = rec.background_error
         return {
             "mission": self.mission.name,
             "seed": self.seed,

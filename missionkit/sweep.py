@@ -16,6 +16,8 @@ from collections.abc import Iterable, Iterator, Sequence
 from concurrent.futures import ProcessPoolExecutor
 from typing import TYPE_CHECKING, Any
 
+from missionkit.mission.models import CONVERGENCE_THRESHOLD, CONVERGENCE_WINDOW
+
 if TYPE_CHECKING:
     from missionkit.mission.loader import LoadedMission
 
@@ -27,15 +29,29 @@ GOOD_MEAN_REWARD = 0.7
 
 def run_seed(path: str, seed: int, overrides: Sequence[str] = ()) -> dict[str, Any]:
     """The summary of one run of the mission at ``path`` (no run directory)."""
+    return _summary(_load(path, overrides), seed)
+
+
+def _load(path: str, overrides: Sequence[str]) -> LoadedMission:
+    """The mission as ``missionkit run`` loads it, installed behavior plug-ins included."""
+    from missionkit.behaviors.registry import plugin_specs
     from missionkit.mission.loader import load_mission
 
-    return _summary(load_mission(path, overrides), seed)
+    return load_mission(path, overrides, plugin_specs(strict=False))
 
 
 def _summary(loaded: LoadedMission, seed: int) -> dict[str, Any]:
+    """The run's summary; a run that crashed (a bug) is a run that did not succeed, with
+    its error, so that one seed does not lose the sweep the others."""
     from missionkit.runner import MissionRun, RunOptions
 
-    return MissionRun(loaded, RunOptions(seed=seed)).run().summary
+    run = MissionRun(loaded, RunOptions(seed=seed))
+    try:
+        return run.run().summary
+    except Exception as e:
+        summary = run.summary("failure")
+        summary["error"] = f"{type(e).__name__}: {e}"
+        return summary
 
 
 def _ignore_sigint() -> None:
@@ -53,10 +69,8 @@ def iter_sweep(
     The mission is loaded here first, so that an invalid one (or override) raises
     :class:`~missionkit.mission.errors.MissionInvalid` before any run starts.
     """
-    from missionkit.mission.loader import load_mission
-
     seeds = list(seeds)
-    loaded = load_mission(path, overrides)
+    loaded = _load(path, overrides)
     if workers <= 1:
         for s in seeds:
             yield _summary(loaded, s)
@@ -128,13 +142,13 @@ def report(runs: Sequence[dict[str, Any]], focus: str | None = None) -> list[tup
     if ended:
         failed = ", ".join(f"{k}: {v}" for k, v in sorted(ended.items()))
         rows.append(("tasks that did not succeed", failed))
-    for ref in runs[0]["learning"]:
-        its = [r["learning"][ref]["iterations_to_converge"] for r in runs]
+    for ref in dict.fromkeys(ref for r in runs for ref in r["learning"]):
+        its = [r["learning"][ref]["iterations_to_converge"] for r in runs if ref in r["learning"]]
         conv = [i for i in its if i is not None]
         within = sum(i <= WITHIN_ITERATIONS for i in conv)
         rows.append(
             (
-                f"{ref}: converged (mean20 >= 0.8)",
+                f"{ref}: converged (mean{CONVERGENCE_WINDOW} >= {CONVERGENCE_THRESHOLD})",
                 f"{len(conv)}/{n}, within {WITHIN_ITERATIONS} iterations {share(within, n)}; "
                 f"{_stats(conv)}",
             )
@@ -154,19 +168,33 @@ def report(runs: Sequence[dict[str, Any]], focus: str | None = None) -> list[tup
     walls = [w for r in runs if (w := r["safety"]["min_wall_distance_m"]) is not None]
     if walls:
         rows.append(("minimum wall distance", f"{min(walls):.3f} m"))
-    in_focus = [
-        t["min_wall_distance_m"]
-        for r in runs
-        for t in r["tasks"]
-        if t["name"] == focus and t.get("min_wall_distance_m") is not None
-    ]
+    in_focus = _focus_values(runs, focus, "min_wall_distance_m")
     if in_focus:
         rows.append((f"minimum wall distance in {focus}", f"{min(in_focus):.3f} m"))
+    # the learned DOFs' rewards count the frames that see the target: how long they did not
+    unseen = _focus_values(runs, focus, "target_unseen_s")
+    if unseen:
+        rows.append(
+            (
+                f"target out of view in {focus}",
+                f"median {statistics.median(unseen):.1f} s, max {max(unseen):.1f} s",
+            )
+        )
     rows.append(("collisions", str(sum(r["safety"]["collisions"] for r in runs))))
     rtf = [r["real_time_factor"] for r in runs if r.get("real_time_factor")]
     if rtf:
         rows.append(("real-time factor (learning on)", f"median {statistics.median(rtf):.0f}x"))
     return rows
+
+
+def _focus_values(runs: Sequence[dict[str, Any]], focus: str | None, key: str) -> list[float]:
+    """``key`` of every attempt of the focus task over the runs (those that have it)."""
+    return [
+        float(t[key])
+        for r in runs
+        for t in r["tasks"]
+        if t["name"] == focus and t.get(key) is not None
+    ]
 
 
 def failed(runs: Sequence[dict[str, Any]]) -> list[str]:
@@ -176,7 +204,8 @@ def failed(runs: Sequence[dict[str, Any]]) -> list[str]:
     for r in runs:
         if r["outcome"] != "success":
             bad = [f"{t['name']} {t['outcome']}" for t in r["tasks"] if t["outcome"] != "success"]
-            lines.append(f"seed {r['seed']}: {r['outcome']} ({', '.join(bad)})")
+            error = f"; {r['error']}" if "error" in r else ""
+            lines.append(f"seed {r['seed']}: {r['outcome']} ({', '.join(bad)}{error})")
     return lines
 
 

@@ -327,6 +327,33 @@ def test_sonql_activation_rule() -> None:
         URIS,
     )
     assert always.step(obs(target_seen=0.0)).activation == 1.0
+    # ... but a frame without the target is no state of the camera's (it reads 0 there):
+    # nothing to learn from, nothing proposed
+    always.set_mode("x", "learning")
+    u = always.unit("x")
+    for seen in (0.0, 0.0, 1.0, 0.0, 1.0, 1.0):
+        always.feedback(always.step(obs(target_seen=seen, f_x=0.2)).action)
+    assert len(u.learner.database) == 1 and len(u.rewards) == 1  # the last two frames
+    assert always.step(obs(target_seen=0.0)) == Response(1.0, [0.0, 0.0, 0.0])
+    # a state of other sensors has one whether the target is seen or not
+    walls = models.SonqlDof.model_validate(
+        {
+            "state": ["wall_distance"],
+            "reward": {"regions": [{"variable": "wall_distance", "interval": [1, 3], "reward": 1}]},
+            "sonql": {"alpha": 0.1, "gamma": 0.9, "epsilon": 0.3},
+        }
+    )
+    keep_off = LearnedBehavior(
+        "k",
+        models.SonqlBehavior(
+            type="sonql", activation=models.Activation(when="always"), dofs={"x": walls}
+        ),
+        URIS,
+    )
+    keep_off.set_mode("x", "learning")
+    for _ in range(3):
+        keep_off.feedback(keep_off.step(obs(target_seen=0.0)).action)
+    assert len(keep_off.unit("x").learner.database) == 2
 
 
 def test_learning_uses_the_executed_action() -> None:
@@ -369,7 +396,7 @@ def test_losing_the_target_is_a_sample_with_a_lost_reward(mode: str, samples: in
     assert len(db) == samples
     if samples:
         np.testing.assert_allclose(db.matrix[0], [0.6, 0.1, -0.4, -0.5, 0.6, 0.1])
-    assert u.reward is None and u.rewards_seen == 0  # not a reward of the regions
+    assert u.reward is None and len(u.rewards) == 0  # not a reward of the regions
     b.feedback(np.zeros(3))
     b.step(obs(target_seen=0.0))  # still lost: no state to learn from
     b.feedback(np.zeros(3))
@@ -440,7 +467,7 @@ def test_rolling_mean_of_the_last_20_rewards() -> None:
         b.step(obs(target_seen=1.0, f_x=0.9 if i < 10 else 0.2))
         if i == 9:
             assert u.mean_reward == -1.0
-    assert u.mean_reward == 1.0 and u.rewards_seen == 30
+    assert u.mean_reward == 1.0 and u.rewards.full and len(u.rewards) == 20
     b.reset()
     assert math.isnan(u.mean_reward)
 
@@ -485,14 +512,14 @@ def test_learner_swap_and_checkpoint(tmp_path: Path) -> None:
         b.feedback(b.step(obs(target_seen=1.0, f_x=fx)).action)
     path = u.learner.save(tmp_path / "x.pt")
     other = follower(seed=9)
-    other.load_weights("x", path)
-    assert len(other.learner("x").database) == len(u.learner.database)
+    other.unit("x").load_weights(path)
+    assert len(other.unit("x").learner.database) == len(u.learner.database)
     s = np.array([[0.2, 0.0]])
-    np.testing.assert_allclose(other.learner("x").q(s, [0.5]), u.learner.q(s, [0.5]))
+    np.testing.assert_allclose(other.unit("x").learner.q(s, [0.5]), u.learner.q(s, [0.5]))
     from missionkit.learning.sonql import SONQL
 
     with pytest.raises(ValueError, match="state"):
-        other.set_learner("x", SONQL.from_settings(state_dim=3))
+        other.unit("x").learner = SONQL.from_settings(state_dim=3)
     with pytest.raises(KeyError, match="yaw"):
         other.unit("yaw")
 

@@ -256,7 +256,14 @@ def test_show_events_tells_the_run_as_a_timeline(write_mission: Any, tmp_path: P
     assert len(starts) == len(ends) == 2 and starts[0] < ends[0] < starts[1] < ends[1]
     assert "0.0 s find starts, until target_seen 2" in lines[starts[0]]
     ended = " ".join(lines[ends[0] : starts[1]])
-    assert "find ends: success (target seen for 2 steps); target out of view" in ended
+    # out of view until its last 2 steps, never lost (it had not been seen)
+    find = json.loads((out / "summary.json").read_text())["tasks"][0]
+    period = json.loads((out / "summary.json").read_text())["behavior_period_s"]
+    assert find["target_unseen_s"] == pytest.approx(find["duration_s"] - 2 * period)
+    assert find["target_unseen_s"] > 0 and find["target_lost"] == 0
+    unseen = f"target out of view {find['target_unseen_s']:.1f} s"
+    assert f"find ends: success (target seen for 2 steps); {unseen}" in ended
+    assert "lost" not in ended
     assert "tiny  seed 0  success" in shown  # then the summary, as show gives it
     # a line cut short by a crash ends the timeline; no events file is no run directory
     events = out / "events.jsonl"

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import signal
+import statistics
 import sys
 from pathlib import Path
 from typing import Any
@@ -76,6 +77,9 @@ def test_a_sweep_runs_each_seed_as_run_would_and_reports_across_them(
         assert [tuple(p) for p in report["poor"].get(ref, [])] == low
     assert report["report"]["missions that succeed"] == share(3, 3)
     assert report["report"]["collisions"] == "0"
+    unseen = [t["target_unseen_s"] for r in runs for t in r["tasks"] if t["name"] == "hold"]
+    shown = f"median {statistics.median(unseen):.1f} s, max {max(unseen):.1f} s"
+    assert report["report"]["target out of view in hold"] == shown
     assert "missions that succeed" in output and "3/3" in output
     assert "warning" not in output  # --quiet
     assert str(out / "summaries.jsonl") in output

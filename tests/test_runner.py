@@ -6,6 +6,7 @@ import copy
 import dataclasses
 import itertools
 import json
+import math
 import re
 import threading
 import time
@@ -223,6 +224,36 @@ def test_a_retry_that_relearns_starts_the_learning_dofs_over(
         json.loads(x) for x in (tmp_path / "runTrue" / "events.jsonl").read_text().splitlines()
     ]
     assert [(e["dof"], e["attempt"]) for e in events if e["event"] == "relearn"] == [(YAW, 2)]
+
+
+def test_a_dof_started_over_converges_anew(write_mission: Any) -> None:
+    """What the learner a relearn replaced had reached is not the new one's."""
+    run = MissionRun(load_mission(write_mission(LEARN_YAW)), RunOptions())
+    rec = run.records[YAW]
+    rec.iterations, rec.converged_at = 80, 24  # as after an attempt that converged
+    run._relearn([YAW], attempt=2)
+    assert (rec.iterations, rec.converged_at, rec.relearned) == (0, None, 1)
+    assert run.summary("success")["learning"][YAW]["iterations_to_converge"] is None
+
+
+def test_the_final_mean_reward_outlives_a_last_task_that_does_not_run_the_dof(
+    write_mission: Any,
+) -> None:
+    drift = {"name": "drift", "behaviors": ["wall_avoidance"], "until": [{"steps": 5}]}
+    tasks = [*LEARN_YAW, drift]
+    run = MissionRun(load_mission(write_mission(tasks)), RunOptions())
+    means: list[float] = []
+    result = run.run(
+        lambda r: (
+            means.append(r.layer.dof_telemetry(YAW).mean_reward)
+            if r.task is not None and r.task.name == "learn_yaw"
+            else None
+        )
+    )
+    assert result.outcome == "success"
+    assert math.isnan(run.layer.dof_telemetry(YAW).mean_reward)  # drift started it empty
+    assert means[-1] >= 0.8  # converged
+    assert result.summary["learning"][YAW]["final_mean_reward"] == round(means[-1], 4)
 
 
 @pytest.mark.parametrize(("on_failure", "outcome"), [("stop", "failure"), ("continue", "success")])
@@ -640,6 +671,25 @@ def test_realtime_run_stopped_midway_stops_its_learning_threads(write_mission: A
     assert _no_learner_threads()
 
 
+def test_a_learning_thread_that_crashes_is_reported(
+    write_mission: Any, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """The DOF acts on from its last weights, as on the vehicle; the run says what broke."""
+
+    def broken(self: SONQL) -> bool:
+        raise ArithmeticError("no more")
+
+    monkeypatch.setattr(SONQL, "_sweep", broken)
+    path = write_mission([{"name": "learn", "learn": [YAW], "until": [{"duration": 1.5}]}])
+    result = run_mission(load_mission(path), RunOptions(out=tmp_path / "run", realtime=True))
+    assert result.outcome == "success"
+    assert result.summary["learning"][YAW]["learner_error"] == "ArithmeticError: no more"
+    assert "learner_error" not in result.summary["learning"]["target_following.x"]
+    events = [json.loads(x) for x in (tmp_path / "run" / "events.jsonl").read_text().splitlines()]
+    errors = [e for e in events if e["event"] == "learner_error"]
+    assert [(e["dof"], e["error"]) for e in errors] == [(YAW, "ArithmeticError: no more")]
+
+
 # --------------------------------------------------------------------------- stopping early
 
 
@@ -675,6 +725,43 @@ def test_a_crashed_run_does_not_claim_success(
     assert s["outcome"] == outcome
     assert s["steps"] == 3
     assert len(read_telemetry(tmp_path / "run" / "telemetry.csv")["t"]) == 3
+    # the task it stopped is in the record, with why, as an interruption by a signal is
+    crashed = f"the run crashed: {error.__name__}: boom"
+    reason = "interrupted" if outcome == "interrupted" else crashed
+    [task] = s["tasks"]
+    assert (task["outcome"], task["reason"], task["steps"]) == (outcome, reason, 3)
+    events = [json.loads(x) for x in (tmp_path / "run" / "events.jsonl").read_text().splitlines()]
+    assert [e["event"] for e in events if e["event"].startswith("task_")] == [
+        "task_start",
+        "task_end",
+    ]
+
+
+def test_files_that_cannot_be_written_do_not_hide_one_another(
+    write_mission: Any, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """A full disk when the weights are saved: the summary is still written, and the run's
+    own error is the one raised."""
+    run = MissionRun(load_mission(write_mission()), RunOptions(out=tmp_path / "run"))
+
+    def full(directory: Any) -> None:
+        raise OSError(28, "No space left on device")
+
+    monkeypatch.setattr(run.layer, "save_weights", full)
+    with pytest.raises(OSError, match="No space left"):
+        run.run()
+    assert json.loads((tmp_path / "run" / "summary.json").read_text())["outcome"] == "success"
+
+    def crash(r: MissionRun) -> None:
+        raise RuntimeError("boom")
+
+    again = MissionRun(load_mission(write_mission()), RunOptions(out=tmp_path / "again"))
+    monkeypatch.setattr(again.layer, "save_weights", full)
+    with pytest.raises(OSError) as info:
+        again.run(crash)
+    assert isinstance(info.value.__context__, RuntimeError)  # the crash, chained, not lost
+    summary = json.loads((tmp_path / "again" / "summary.json").read_text())
+    assert summary["outcome"] == "failure"
 
 
 # --------------------------------------------------------------------------- valid means runnable

@@ -3,12 +3,17 @@
 from __future__ import annotations
 
 import pickle
-from typing import Any
+from typing import Any, Literal
 
 import pytest
+from conftest import BASE_MISSION
+from pydantic import BaseModel
 
+from missionkit.behaviors import Behavior, Observation, registry
+from missionkit.coordination import Response
 from missionkit.mission.errors import Diagnostic, MissionInvalid
-from missionkit.sweep import interval, share, sweep, task_mean
+from missionkit.runner import MissionRun
+from missionkit.sweep import failed, interval, report, share, sweep, task_mean
 
 TASKS = [
     {
@@ -72,3 +77,56 @@ def test_every_one_of_1024_seeds_still_allows_a_failure_rate() -> None:
     assert share(1024, 1024) == "1024/1024 (95% interval 99.63-100.00%)"
     with pytest.raises(ValueError):
         interval(0, 0)
+
+
+class SpinSpec(BaseModel):
+    """A plug-in whose fields include ``dofs``: its own, not a learned behavior's."""
+
+    type: Literal["spin"]
+    dofs: dict[str, float] = {"yaw": 0.3}
+
+
+class Spin(Behavior[SpinSpec]):
+    Spec = SpinSpec
+
+    def step(self, obs: Observation) -> Response:
+        return Response(1.0, self.action(self.spec.dofs))
+
+
+def test_a_sweep_runs_the_plugins_that_run_knows(write_mission: Any) -> None:
+    registry.register("spin", Spin)
+    try:
+        behaviors = {**BASE_MISSION["behaviors"], "spinner": {"type": "spin"}}
+        path = str(
+            write_mission(
+                [{"name": "spin", "behaviors": ["spinner"], "until": [{"duration": 0.9}]}],
+                behaviors=behaviors,
+                priority=[*BASE_MISSION["priority"], "spinner"],
+            )
+        )
+        [run] = sweep(path, [0])
+    finally:
+        registry.unregister("spin")
+    assert run["outcome"] == "success", run
+    assert run["steps"] == 3 and "mean_reward" not in run["tasks"][0]  # no learned DOF ran
+
+
+def test_a_run_that_crashes_is_a_failed_run_of_the_sweep(
+    write_mission: Any, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """One seed's bug does not lose the others' runs, and says what it was."""
+    real = MissionRun._behavior_step
+
+    def flaky(self: MissionRun) -> Any:
+        if self.seed == 1 and self.steps == 4:
+            raise ZeroDivisionError("seed 1's bug")
+        return real(self)
+
+    monkeypatch.setattr(MissionRun, "_behavior_step", flaky)
+    runs = sweep(str(write_mission(TASKS)), [0, 1, 2])
+    assert [r["outcome"] for r in runs] == ["success", "failure", "success"]
+    crashed = runs[1]
+    assert crashed["error"] == "ZeroDivisionError: seed 1's bug" and crashed["steps"] == 4
+    assert crashed["tasks"][0]["outcome"] == "failure"
+    assert failed(runs) == ["seed 1: failure (learn_yaw failure; ZeroDivisionError: seed 1's bug)"]
+    assert dict(report(runs))["missions that succeed"] == share(2, 3)

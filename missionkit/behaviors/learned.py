@@ -24,6 +24,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import os
+from collections import deque
 from collections.abc import Callable, Mapping
 from typing import TYPE_CHECKING, get_args
 
@@ -39,12 +40,20 @@ from missionkit.behaviors.base import (
 from missionkit.coordination import Response
 from missionkit.mission import models
 from missionkit.mission.models import DofMode
-from missionkit.mission.profile import VehicleProfile
+from missionkit.mission.profile import TARGET_VARIABLES, VehicleProfile
 
 if TYPE_CHECKING:
     from missionkit.learning.sonql import SONQL, SONQLSettings
 
-__all__ = ["MODES", "REWARD_WINDOW", "DofMode", "LearnedBehavior", "LearnedDof", "RewardFunction"]
+__all__ = [
+    "MODES",
+    "REWARD_WINDOW",
+    "DofMode",
+    "LearnedBehavior",
+    "LearnedDof",
+    "RewardFunction",
+    "RewardWindow",
+]
 
 #: What a learned DOF does in a task: learn from epsilon-greedy actions (``learning``), keep
 #: learning from its greedy actions (``adapting``), act greedily from frozen weights
@@ -74,6 +83,37 @@ def _circle(region: models.CircleRegion) -> Callable[[Readings], bool]:
         raise ValueError(f"circle region: {len(names)} variable(s) but a center of {len(center)}")
     pairs = tuple(zip(names, center, strict=True))
     return lambda readings: sum((readings[n] - c) ** 2 for n, c in pairs) < r2
+
+
+class RewardWindow:
+    """The last ``window`` rewards of a DOF and their mean, the papers' Fig. 17/12 measure:
+    one piece of code for the display's mean20, adapting's bar and the convergence rule, so
+    that they never disagree at a threshold."""
+
+    __slots__ = ("_values", "mean", "window")
+
+    def __init__(self, window: int) -> None:
+        self.window = window
+        self._values: deque[float] = deque(maxlen=window)
+        #: NaN until a reward comes; kept up to date by :meth:`push` (a plain attribute: a
+        #: learning thread reading it sees one value or the next, never a half-made one).
+        self.mean = math.nan
+
+    def push(self, r: float) -> None:
+        self._values.append(r)
+        # fsum: exactly rounded, the same whatever order the window is summed in
+        self.mean = math.fsum(self._values) / len(self._values)
+
+    def __len__(self) -> int:
+        return len(self._values)
+
+    @property
+    def full(self) -> bool:
+        return len(self._values) == self.window
+
+    def reached(self, threshold: float) -> bool:
+        """Full, and its mean at or above ``threshold``: the convergence rule."""
+        return self.full and self.mean >= threshold
 
 
 class RewardFunction:
@@ -146,13 +186,15 @@ class LearnedDof:
         self.ref = f"{behavior}.{dof}"
         self.spec = spec
         self.state_vars: tuple[str, ...] = tuple(spec.state)
+        # A camera frame without the target reads 0 for it (the sensors' convention): no
+        # state then, whatever the activation rule says.
+        self._needs_target = bool({*spec.state, *spec.reward.variables()} & TARGET_VARIABLES)
         self.reward_fn = RewardFunction(spec.reward)
         self.settings = learner_settings(spec, seed, period)
         self._learner = SONQL(self.settings)
         self._adapt_below = spec.sonql.adapt_below
         self._lost = spec.reward.lost
         self._mode: DofMode = "greedy"
-        self._ring = np.zeros(REWARD_WINDOW)
         self.reset()
 
     def reset(self) -> None:
@@ -163,9 +205,7 @@ class LearnedDof:
         self.proposed = 0.0
         self.exploratory = False
         self.executed: float | None = None
-        self._ring[:] = 0.0
-        self.rewards_seen = 0
-        self._mean: float | None = math.nan  # mean_reward; None: a reward came, work it out
+        self.rewards = RewardWindow(REWARD_WINDOW)
 
     # ------------------------------------------------------------------ mode, learner
     @property
@@ -230,11 +270,7 @@ class LearnedDof:
     @property
     def mean_reward(self) -> float:
         """Mean of the last :data:`REWARD_WINDOW` rewards (of fewer early on; NaN if none)."""
-        if self._mean is None:
-            n = min(self.rewards_seen, REWARD_WINDOW)
-            # fsum: the sum exactly rounded, a fraction of ndarray.mean's cost at 20 values
-            self._mean = math.fsum(self._ring[:n].tolist()) / n if n else math.nan
-        return self._mean
+        return self.rewards.mean
 
     # ------------------------------------------------------------------ protocol
     def step(self, readings: Mapping[str, float], holds: bool) -> float:
@@ -242,13 +278,13 @@ class LearnedDof:
         values = [readings[v] for v in self.state_vars]
         s = np.array(values, dtype=np.float64)
         holds = holds and all(map(math.isfinite, values))
+        if self._needs_target and holds:
+            holds = readings.get("target_seen", 0.0) > 0.0
         self.reward = None
         if holds and self.valid:
             r = self.reward_fn(readings)
             self.reward = r
-            self._ring[self.rewards_seen % REWARD_WINDOW] = r
-            self.rewards_seen += 1
-            self._mean = None
+            self.rewards.push(r)
             self._learn(r, s)
         elif self.valid and self._lost is not None:
             self._learn(self._lost, self.state)  # lost after a_t: as if it stayed at s_t
@@ -265,8 +301,11 @@ class LearnedDof:
         """Observe ``(s_t, a_t, r, s_next)`` and sweep, in the modes that learn."""
         if self._mode in LEARNING_MODES and self.executed is not None:
             self._learner.observe(self.state, self.executed, r, s_next)
-            if not self._learner.background_running and self._sweeps_now():
-                self._learner.learn()
+            learner = self._learner
+            # a learning thread sweeps for it, or crashed: then it learns no more
+            threaded = learner.background_running or learner.background_error is not None
+            if not threaded and self._sweeps_now():
+                learner.learn()
 
     def start_background(self) -> None:
         """Learn in the learner's thread (realtime mode) as :meth:`step` would: only in
@@ -337,15 +376,6 @@ class LearnedBehavior(Behavior[models.SonqlBehavior]):
         for i, u in self._slots:
             u.feedback(executed[i])
 
-    # ------------------------------------------------------------------ runner conveniences
     def set_mode(self, dof: str, mode: DofMode) -> None:
+        """``unit(dof).mode = mode``, as :meth:`BehaviorLayer.set_mode` takes it."""
         self.unit(dof).mode = mode
-
-    def learner(self, dof: str) -> SONQL:
-        return self.unit(dof).learner
-
-    def set_learner(self, dof: str, learner: SONQL) -> None:
-        self.unit(dof).learner = learner
-
-    def load_weights(self, dof: str, path: str | os.PathLike[str]) -> None:
-        self.unit(dof).load_weights(path)

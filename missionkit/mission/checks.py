@@ -47,7 +47,7 @@ from missionkit.mission.models import (
     TransitBehavior,
     WaypointMotion,
 )
-from missionkit.mission.profile import CAMERA_VARIABLES, VehicleProfile
+from missionkit.mission.profile import CAMERA_VARIABLES, TARGET_VARIABLES, VehicleProfile
 
 
 def _g(v: float) -> str:
@@ -295,6 +295,31 @@ class _Checker:
             for dof, learned in spec.dofs.items():
                 self.controlled(dof, (*path, "dofs", dof))
                 self.sonql_dof((*path, "dofs", dof), learned)
+            self.sees_target(path, spec)
+
+    def sees_target(self, path: Path, spec: SonqlBehavior) -> None:
+        """A learned DOF reading the camera has a state only while the target is in view;
+        an activation rule that holds otherwise leaves it acting with nothing to act on."""
+        when = spec.activation.when
+        reads = [
+            d
+            for d, dof in spec.dofs.items()
+            if {*dof.state, *dof.reward.variables()} & TARGET_VARIABLES
+        ]
+        if when == "target_seen" or not reads:
+            return
+        what = (
+            "active (1) while the target is out of view, when they have no state and propose "
+            "nothing: the behaviors below it get no share of the action"
+            if when == "always"
+            else "active only while the target is out of view: they never have a state, and "
+            "never act or learn"
+        )
+        self.warn(
+            (*path, "activation", "when"),
+            f"'{when}', and DOF(s) {', '.join(reads)} read the camera's view of the target: "
+            f"{what} (activation: {{when: target_seen}}, as in the papers)",
+        )
 
     def goal(self, path: Path, what: str, point: Sequence[float], tolerance: float) -> None:
         """A point a guided behavior steers to: one its hull can come within ``tolerance``
@@ -651,22 +676,19 @@ class _Checker:
     def untrained(self) -> None:
         """A learned DOF that acts greedily before any task has learned it acts from its
         initial (random) weights: most likely a learning task is missing or comes later."""
-        for name, spec in self.m.behaviors.items():
-            refs = [f"{name}.{dof}" for dof in spec.dofs] if isinstance(spec, SonqlBehavior) else []
-            for ref in (r for r in refs if r not in self.trained):
-                modes = (
-                    (i, task.dof_mode(ref))
-                    for i, task in enumerate(self.m.tasks)
-                    if _runs(task, name)
+        for ref in (r for r in self.m.learned_dofs() if r not in self.trained):
+            name = ref.rsplit(".", 1)[0]
+            modes = (
+                (i, task.dof_mode(ref)) for i, task in enumerate(self.m.tasks) if _runs(task, name)
+            )
+            i, first = next(((i, m) for i, m in modes if m != "idle"), (0, "idle"))
+            if first == "greedy":
+                self.warn(
+                    ("tasks", i, "name"),
+                    f"'{ref}' acts greedily in task '{self.m.tasks[i].name}' but no task "
+                    "before learns it: it acts from its initial (random) weights (learn it "
+                    "first, make it idle here, or start the run from --weights)",
                 )
-                i, first = next(((i, m) for i, m in modes if m != "idle"), (0, "idle"))
-                if first == "greedy":
-                    self.warn(
-                        ("tasks", i, "name"),
-                        f"'{ref}' acts greedily in task '{self.m.tasks[i].name}' but no task "
-                        "before learns it: it acts from its initial (random) weights (learn it "
-                        "first, make it idle here, or start the run from --weights)",
-                    )
 
     def world(self) -> None:
         world = self.m.world

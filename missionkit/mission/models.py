@@ -200,6 +200,14 @@ class RewardSpec(StrictModel):
         ),
     )
 
+    def variables(self) -> set[str]:
+        """The sensor variables its regions read."""
+        return {
+            v
+            for r in self.regions
+            for v in (r.variables if isinstance(r, CircleRegion) else [r.variable])
+        }
+
 
 class DatabaseSpec(StrictModel):
     size: PosInt = Field(50, description="Maximum number of learning samples.")
@@ -630,3 +638,13 @@ class Mission(StrictModel):
     priority: list[str] = Field(min_length=1, description="Behavior names, highest first.")
     coordinator: Coordinator = Field(Coordinator())
     tasks: list[Task] = Field(min_length=1)
+
+    def learned_dofs(self) -> list[str]:
+        """``behavior.dof`` of every DOF a sonql behavior learns, in the file's order (a
+        plug-in's fields, whatever their names, declare none)."""
+        return [
+            f"{name}.{dof}"
+            for name, spec in self.behaviors.items()
+            if isinstance(spec, SonqlBehavior)
+            for dof in spec.dofs
+        ]

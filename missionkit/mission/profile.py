@@ -31,6 +31,9 @@ if TYPE_CHECKING:
 
 #: The variables each sensor provides; sonql states, reward regions and conditions name them.
 CAMERA_VARIABLES: tuple[str, ...] = ("f_x", "f_y", "f_z", "df_x", "df_y", "df_z", "target_seen")
+#: What the camera reads of the target: nothing while it is out of view (the readings are
+#: then 0 by convention, which a learner must not take for a state).
+TARGET_VARIABLES: frozenset[str] = frozenset(CAMERA_VARIABLES) - {"target_seen"}
 POSITIONING_VARIABLES: tuple[str, ...] = (
     "x",
     "y",
