@@ -22,7 +22,7 @@ from typing import Any
 
 import numpy as np
 
-from missionkit.behaviors.base import Observation, derive_seed
+from missionkit.behaviors.base import Observation, derive_seed, target_seen
 from missionkit.behaviors.layer import BehaviorLayer
 from missionkit.behaviors.learned import RewardWindow
 from missionkit.coordination import Coordinator, Response, build_coordinator, compile_tree
@@ -269,7 +269,7 @@ class MissionRun:
         # 1. sensors
         obs, readings = self._observe()
         # 2. behaviors (learned DOFs also assemble their sample and learn here)
-        responses = self.layer.step(obs, self.task.priority)
+        responses = self.layer.step(obs)  # the task's behaviors (set at its start)
         # 3. coordinator (the HHCN tree of this task)
         final = self.last_action = self.coordinator.coordinate(responses)
         # learned DOFs learn from the executed, coordinated action (REFERENCE §3)
@@ -290,21 +290,9 @@ class MissionRun:
         # The safety record uses the true position, not the measured one.
         wall = self.tank.wall_distance(self.vehicle.eta[:3], self.vehicle.hull_radius)
         self.last_wall = wall
-        seen = bool(readings.get("target_seen", 0.0))
+        seen = target_seen(readings)
         self.target_seen = seen
-        rewards: dict[str, float | None] = {}
-        for ref in self.learned:
-            r = self.layer.dof_reward(ref)
-            rewards[ref] = r
-            if r is None:
-                continue
-            rec = self.records[ref]
-            mode = self.task.modes.get(ref)
-            if mode == "learning":
-                rec.iterations += 1
-                rec.learning.push(r)
-            elif mode == "adapting":
-                rec.adapting += 1
+        rewards = self._rewards(self.task)
         watched = self.task.watched  # mostly empty: no condition looks at who acted
         acting = (
             frozenset(b for b in watched if responses[b].activation > 0.0) if watched else _NOBODY
@@ -315,6 +303,23 @@ class MissionRun:
         # 7. telemetry (only for a run directory to write it to)
         row = None if self.dir is None else self._row(obs, readings, responses, final, facts)
         return facts, row
+
+    def _rewards(self, task: ActiveTask) -> dict[str, float | None]:
+        """Each learned DOF's reward this step (None: no sample), counted in its record:
+        the papers' iterations while it learns, apart while it adapts."""
+        rewards: dict[str, float | None] = {}
+        for ref in self.learned:
+            r = rewards[ref] = self.layer.dof_reward(ref)
+            if r is None:
+                continue
+            rec = self.records[ref]
+            mode = task.modes.get(ref)
+            if mode == "learning":
+                rec.iterations += 1
+                rec.learning.push(r)
+            elif mode == "adapting":
+                rec.adapting += 1
+        return rewards
 
     def _row(
         self,
@@ -364,6 +369,7 @@ class MissionRun:
         self.coordinator = build_coordinator(
             self.mission.coordinator, task.priority, len(self.dofs)
         )
+        self.layer.set_active(task.priority)
         self.layer.set_modes(task.modes)
         self.layer.reset_episode()
         if self.options.realtime:

@@ -63,14 +63,17 @@ class Observation:
     dt: float = 0.3
 
 
-def rule_activation(when: str, readings: Mapping[str, float]) -> float:
-    """Activation of an ``activation.when`` rule: 1 while it holds, else 0.
+def target_seen(readings: Mapping[str, float]) -> bool:
+    """Whether this frame sees the target; a vehicle without a camera never does (a
+    missing ``target_seen`` is 0)."""
+    return readings.get("target_seen", 0.0) > 0.5
 
-    A vehicle without a camera never sees the target (a missing ``target_seen`` is 0).
-    """
+
+def rule_activation(when: str, readings: Mapping[str, float]) -> float:
+    """Activation of an ``activation.when`` rule: 1 while it holds, else 0."""
     if when == "always":
         return 1.0
-    seen = readings.get("target_seen", 0.0) > 0.5
+    seen = target_seen(readings)
     if when == "target_seen":
         return 1.0 if seen else 0.0
     if when == "target_lost":

@@ -36,6 +36,7 @@ from missionkit.behaviors.base import (
     Observation,
     derive_seed,
     rule_activation,
+    target_seen,
 )
 from missionkit.coordination import Response
 from missionkit.mission import models
@@ -264,7 +265,8 @@ class LearnedDof:
 
     @property
     def iterations(self) -> int:
-        """Learning samples observed so far (the papers' iterations)."""
+        """Samples its learner has observed: learning and adapting ones, lost-target ones
+        included (the runner counts the papers' iterations, learning only, apart)."""
         return self._learner.iterations
 
     @property
@@ -279,7 +281,7 @@ class LearnedDof:
         s = np.array(values, dtype=np.float64)
         holds = holds and all(map(math.isfinite, values))
         if self._needs_target and holds:
-            holds = readings.get("target_seen", 0.0) > 0.0
+            holds = target_seen(readings)
         self.reward = None
         if holds and self.valid:
             r = self.reward_fn(readings)

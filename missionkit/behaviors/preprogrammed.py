@@ -21,6 +21,7 @@ from missionkit.behaviors.base import (
     Observation,
     derive_seed,
     rule_activation,
+    target_seen,
     to_body,
     wrap_angle,
 )
@@ -139,7 +140,7 @@ class Recovery(Behavior[models.RecoveryBehavior]):
         self._lost_for = 0.0
 
     def _remember(self, readings: Mapping[str, float], dt: float) -> None:
-        if readings.get("target_seen", 0.0) > 0.0:
+        if target_seen(readings):
             f_y = readings.get("f_y", 0.0)
             self._last_side = math.copysign(1.0, f_y) if f_y != 0.0 else self._last_side
             self._last_close = readings.get("f_x", 0.0) < 0.0
@@ -266,8 +267,9 @@ class Transit(_Guided[models.TransitBehavior]):
 
 
 class Hover(_Guided[models.HoverBehavior]):
-    """Holds ``position`` (or where the vehicle was at its first step after reset):
-    action ``gain`` times the position error, capped at norm 1."""
+    """Holds ``position`` (or where the vehicle was at its first step after reset): steers
+    its course over the ground to it as the other guided behaviors do, slowing within
+    ``1 / gain`` m of it."""
 
     Spec = models.HoverBehavior
 
