@@ -154,6 +154,8 @@ def summary_table(summary: dict[str, Any]) -> Group:
     tasks.add_column("why it ended / mean reward", overflow="fold")
     for t in summary["tasks"]:
         means = " ".join(f"{_short(k, refs)} {v:+.2f}" for k, v in t.get("mean_reward", {}).items())
+        if t.get("target_unseen_s"):  # how much of the task those rewards leave out
+            means += f"{'; ' if means else ''}target out of view {t['target_unseen_s']:.1f} s"
         tasks.add_row(
             _task_name(t),
             Text(t["outcome"], style=_OUTCOME_STYLE.get(t["outcome"], "")),

@@ -264,6 +264,10 @@ def test_show_events_tells_the_run_as_a_timeline(write_mission: Any, tmp_path: P
     unseen = f"target out of view {find['target_unseen_s']:.1f} s"
     assert f"find ends: success (target seen for 2 steps); {unseen}" in ended
     assert "lost" not in ended
+    # the summary table says it too, beside the task's rewards (none here: no DOF acted)
+    table = shown[shown.index("tiny  seed 0") :]
+    find_row = " ".join(table[table.index(" find ") :].split("\n")[:2])
+    assert unseen in " ".join(find_row.split())
     assert "tiny  seed 0  success" in shown  # then the summary, as show gives it
     # a line cut short by a crash ends the timeline; no events file is no run directory
     events = out / "events.jsonl"
