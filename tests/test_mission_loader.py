@@ -7,6 +7,7 @@ those, at exactly those places, in one pass.
 
 from __future__ import annotations
 
+import os
 import re
 import tempfile
 import textwrap
@@ -561,8 +562,11 @@ def test_physics_too_stiff_for_its_step_is_an_error(
     physics_line = PROFILE.splitlines().index("physics:") + 1  # dt is not in the file
     assert (got.file, got.line, got.path) == (str(profile), physics_line, "physics.dt")
     assert got.message.startswith(f"0.01 s is too long for the {needs} dynamics"), got.message
-    # The step it asks for is enough (test_sim checks it against the integration).
-    dt = float(got.message.split("dt < ")[1].split(" ")[0]) * 0.99
+    # The step it proposes is below the bound, divides the control period and is enough
+    # (test_sim checks the bound against the integration).
+    bound = float(got.message.split("dt < ")[1].split(" ")[0])  # shown to 3 digits
+    dt, steps = re.search(r"such as (\S+) s, (\d+) steps a control period", got.message).groups()
+    assert float(dt) < bound * 1.005 and float(dt) * int(steps) == pytest.approx(0.1, rel=1e-4)
     write(profile, text.replace("physics:\n", f"physics:\n  dt: {dt}\n"))
     load_mission(blind)
 
@@ -677,6 +681,40 @@ def test_missing_profile_file_is_reported_at_vehicle(blind: Path) -> None:
     (d,) = problems(blind)
     assert (d.file, d.line, d.col, d.path) == (str(blind), 2, 10, "vehicle")
     assert "profile file not found" in d.message
+
+
+def test_a_profile_path_that_is_no_file_is_reported_at_vehicle(blind: Path) -> None:
+    (blind.parent / "vehicles" / "adir").mkdir()
+    os.mkfifo(blind.parent / "vehicles" / "pipe")  # reading it would wait for ever
+    for name in ("adir", "pipe"):
+        blind.write_text(blind.read_text().replace("vehicles/blind.yaml", f"vehicles/{name}"))
+        (d,) = problems(blind)
+        assert (d.file, d.line, d.col, d.path) == (str(blind), 2, 10, "vehicle")
+        assert d.message.endswith("is not a profile file (not a regular file)")
+        blind.write_text(blind.read_text().replace(f"vehicles/{name}", "vehicles/blind.yaml"))
+
+
+def test_periods_each_a_whole_number_of_the_next(blind: Path) -> None:
+    profile = blind.parent / "vehicles" / "blind.yaml"
+    for old, new, path, message in (
+        (
+            "control_period: 0.1",
+            "control_period: 0.07",
+            "control_period",
+            "must divide behavior_period (0.3 s) a whole number of times (got 0.07 s: 4.286 "
+            "times; 0.075 would do)",
+        ),
+        (
+            "  mass: 30.0",
+            "  dt: 0.03\n  mass: 30.0",
+            "physics.dt",
+            "must divide control_period (0.1 s) a whole number of times (got 0.03 s: 3.333 "
+            "times; 0.0333333 would do)",
+        ),
+    ):
+        profile.write_text(PROFILE.replace(old, new))
+        (d,) = problems(blind)
+        assert (d.file, d.path, d.message) == (str(profile), path, message)
 
 
 def test_load_profile() -> None:

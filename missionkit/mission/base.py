@@ -20,6 +20,9 @@ FiniteFloat = Annotated[float, Field(allow_inf_nan=False)]
 PosFloat = Annotated[float, Field(gt=0, allow_inf_nan=False)]
 NonNegFloat = Annotated[float, Field(ge=0, allow_inf_nan=False)]
 PosInt = Annotated[int, Field(ge=1)]
+#: A target's speed: a person moving it by hand, or a vehicle's pace; capped so that a
+#: slip of the keyboard (1e17) is an error, not a run that never ends.
+Speed = Annotated[float, Field(gt=0, le=10, allow_inf_nan=False)]
 Vec2 = Annotated[list[FiniteFloat], Len(2, 2)]
 Vec3 = Annotated[list[FiniteFloat], Len(3, 3)]
 NAME_PATTERN = r"^[A-Za-z_][A-Za-z0-9_]*$"

@@ -359,11 +359,6 @@ class _Checker:
                 (*path, "action", "range"),
                 f"must lie within [-1, 1]: actions are normalized (got {_vec(spec.action.range)})",
             )
-        if spec.action.resolution < 2:
-            self.add(
-                (*path, "action", "resolution"),
-                f"must be >= 2 (got {spec.action.resolution}): the max runs over the actions",
-            )
         regions = spec.reward.regions
         for r, region in enumerate(regions):
             at: Path = (*path, "reward", "regions", r)
@@ -717,11 +712,12 @@ class _Checker:
         depth = world.tank.depth
         if world.hold_depth is not None:
             at: Path = ("world", "hold_depth")
-            if not 0 < world.hold_depth < depth:
+            if not hull < world.hold_depth < depth - hull:
                 self.add(
                     at,
-                    f"must be between 0 and the tank depth {_g(depth)} m "
-                    f"(got {_g(world.hold_depth)})",
+                    f"must keep the hull off the surface and the floor: between {_g(hull)} and "
+                    f"{_g(depth - hull)} m (the tank {_g(depth)} m deep, the hull's radius "
+                    f"{_g(hull)} m; got {_g(world.hold_depth)})",
                 )
             self.controlled("z", at)
             if "z" in self.p.dofs and self.p.control.depth is None:

@@ -316,6 +316,8 @@ def _load_profile(
             f"profiles are {names}; a profile file is named by its path"
         )
         return None, here(unknown), None
+    if not fs_path.is_file():  # a directory, a pipe that would never end
+        return None, here(f"{fs_path} is not a profile file (not a regular file)"), None
     return _profile_file(fs_path)
 
 

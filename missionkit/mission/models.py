@@ -19,6 +19,7 @@ from missionkit.mission.base import (
     NonNegFloat,
     PosFloat,
     PosInt,
+    Speed,
     StrictModel,
     Vec2,
     Vec3,
@@ -56,8 +57,8 @@ class CircleMotion(StrictModel):
 
     type: Literal["circle"]
     center: Vec2 = Field([0.0, 0.0], description="Circle center (m, tank frame).")
-    radius: PosFloat = Field(description="Circle radius (m).")
-    speed: PosFloat = Field(description="Speed along the circle (m/s).")
+    radius: float = Field(ge=0.01, allow_inf_nan=False, description="Circle radius (m).")
+    speed: Speed = Field(description="Speed along the circle (m/s).")
     clockwise: bool = False
     lead: bool = Field(
         False,
@@ -72,13 +73,13 @@ class CircleMotion(StrictModel):
 class WaypointMotion(StrictModel):
     type: Literal["waypoints"]
     points: list[Vec3] = Field(min_length=1, description="Way-points (m, tank frame).")
-    speed: PosFloat = Field(description="Speed between way-points (m/s).")
+    speed: Speed = Field(description="Speed between way-points (m/s).")
     loop: bool = True
 
 
 class RandomWalkMotion(StrictModel):
     type: Literal["random_walk"]
-    speed: PosFloat = Field(description="Speed (m/s).")
+    speed: Speed = Field(description="Speed (m/s).")
     turn_std: NonNegFloat = Field(0.5, description="Std of heading change per second (rad).")
     margin: NonNegFloat = Field(0.5, description="Distance kept from the tank wall (m).")
 
@@ -93,7 +94,7 @@ class ApproachMotion(StrictModel):
 
     type: Literal["approach"]
     distance: PosFloat = Field(0.5, description="Horizontal distance kept from the vehicle (m).")
-    speed: PosFloat = Field(description="Speed of the approach (m/s).")
+    speed: Speed = Field(description="Speed of the approach (m/s).")
     retreat: PosFloat | None = Field(
         None,
         description="If set, the target then moves away until this far from the vehicle (m), "
@@ -151,7 +152,9 @@ class Activation(StrictModel):
 
 class ActionSpec(StrictModel):
     range: Vec2 = Field([-1.0, 1.0], description="Normalized action range [lo, hi].")
-    resolution: int = Field(21, description="Number of discrete actions the max runs over.")
+    resolution: int = Field(
+        21, ge=2, le=1001, description="Number of discrete actions the max runs over."
+    )
 
 
 class IntervalRegion(StrictModel):
@@ -210,7 +213,7 @@ class RewardSpec(StrictModel):
 
 
 class DatabaseSpec(StrictModel):
-    size: PosInt = Field(50, description="Maximum number of learning samples.")
+    size: int = Field(50, ge=1, le=100_000, description="Maximum number of learning samples.")
     density: NonNegFloat = Field(
         0.1, description="Samples closer than this in (s, a, r) space are replaced."
     )
@@ -220,11 +223,11 @@ class SonqlSpec(StrictModel):
     alpha: float = Field(gt=0, le=1, allow_inf_nan=False, description="Learning rate.")
     gamma: float = Field(ge=0, lt=1, allow_inf_nan=False, description="Discount factor.")
     epsilon: float = Field(ge=0, le=1, allow_inf_nan=False, description="Exploration rate.")
-    hidden: list[PosInt] = Field(
+    hidden: list[Annotated[int, Field(ge=1, le=1024)]] = Field(
         [6], min_length=1, max_length=3, description="Neurons per tanh hidden layer."
     )
     database: DatabaseSpec = Field(DatabaseSpec())
-    sweeps_per_step: PosInt | None = Field(
+    sweeps_per_step: Annotated[int, Field(ge=1, le=1000)] | None = Field(
         None,
         description=(
             "Database sweeps per behavior step in deterministic mode. null: 10 per 0.3 s of "

@@ -258,7 +258,23 @@ class VehicleProfile(StrictModel):
                     f"must not exceed control_period ({self.physics.dt} > {self.control_period})",
                 )
             )
-        elif not out:  # the tables are complete
+        # each period is stepped as a whole number of the next (the controllers and the
+        # loop check integrate over the period given, not over a rounded one)
+        for path, outer, inner, names in (
+            (("control_period",), self.behavior_period, self.control_period, "behavior_period"),
+            (("physics", "dt"), self.control_period, self.physics.dt, "control_period"),
+        ):
+            n = round(outer / inner)
+            if inner <= outer and abs(outer - n * inner) > 1e-4 * outer:
+                out.append(
+                    Problem(
+                        path,
+                        f"must divide {names} ({outer:g} s) a whole number of times (got "
+                        f"{inner:g} s: {outer / inner:.4g} times; {outer / max(n, 1):.6g} would "
+                        "do)",
+                    )
+                )
+        if not out:  # the tables are complete
             # the loops are judged as the simulator integrates them: not once it diverges
             out += self._stiffness_problems(columns) or self._loop_problems()
         return out
@@ -355,13 +371,15 @@ class VehicleProfile(StrictModel):
             rate = lin + 2 * quad * top
             if ph.dt * rate / mass >= 1.0:
                 at = f" (at its top speed, {top:.3g} {unit})" if quad > 0 else ""
+                steps = math.floor(self.control_period * rate / mass) + 1  # a whole number
                 out.append(
                     Problem(
                         ("physics", "dt"),
                         f"{ph.dt:g} s is too long for the {DOF_NAMES[d]} dynamics: its {what} "
                         f"{mass:g} (added included) against a damping of up to {rate:.3g}{at} "
                         f"makes the integration overshoot and diverge; it needs dt < "
-                        f"{mass / rate:.3g} s",
+                        f"{mass / rate:.3g} s (such as {self.control_period / steps:.6g} s, "
+                        f"{steps} steps a control period)",
                     )
                 )
         return out

@@ -1,5 +1,5 @@
 # a hold depth below the tank floor
-# expect: 7:15: world.hold_depth: must be between 0 and the tank depth 1.2 m (got 1.5)
+# expect: 7:15: world.hold_depth: must keep the hull off the surface and the floor: between 0.175 and 1.025 m (the tank 1.2 m deep, the hull's radius 0.175 m; got 1.5)
 name: m
 vehicle: uris
 world:
