@@ -12,26 +12,11 @@ import json
 import math
 import os
 import re
-import tempfile
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import IO, Any
 
-
-def write_atomic(path: Path, data: bytes | str) -> None:
-    """Write ``path`` so that a reader sees the old file or the new one, never half of one."""
-    raw = data.encode() if isinstance(data, str) else data
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "wb") as f:
-            f.write(raw)
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-
+from missionkit.atomic import write_atomic
 
 #: Characters that make csv.writer (the excel dialect) quote a cell.
 _NEEDS_QUOTES = re.compile(r'["\r\n]')

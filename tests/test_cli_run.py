@@ -94,8 +94,13 @@ def check_summary_contract(s: dict[str, Any], rewarded: bool = True) -> None:
 
 # --------------------------------------------------------------------------- one good run
 
-#: Applied to the mission of :func:`finished`; the run directory's mission.yaml has them.
-OVERRIDES = ["tasks.1.until.0.duration=2.1", "behaviors.target_following.dofs.yaw.sonql.alpha=0.2"]
+#: Applied to the mission of :func:`finished`; the run directory's mission.yaml has them
+#: (a string that reads as a number unquoted too).
+OVERRIDES = [
+    "tasks.1.until.0.duration=2.1",
+    "behaviors.target_following.dofs.yaw.sonql.alpha=0.2",
+    'description="1e3"',
+]
 
 
 @pytest.fixture(scope="module")
@@ -185,6 +190,7 @@ def test_run_directory_mission_is_the_resolved_mission(finished: dict[str, Any])
     assert again.mission.tasks[1].until[0].duration == 2.1  # type: ignore[union-attr]
     yaw = yaml.safe_load(saved.read_text())["behaviors"]["target_following"]["dofs"]["yaw"]
     assert yaw["sonql"]["alpha"] == 0.2
+    assert again.mission.description == "1e3"
 
 
 def test_events_have_task_start_and_end_of_each_task_in_order(finished: dict[str, Any]) -> None:

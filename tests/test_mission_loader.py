@@ -694,6 +694,19 @@ def test_a_profile_path_that_is_no_file_is_reported_at_vehicle(blind: Path) -> N
         blind.write_text(blind.read_text().replace(f"vehicles/{name}", "vehicles/blind.yaml"))
 
 
+def test_a_loop_no_integral_gain_can_save_says_so(blind: Path) -> None:
+    # no damping and no proportional gain: a pole at 1 whatever ki is (0 included), so
+    # the bound is not "ki below 0", which validation would refuse in turn
+    text = PROFILE.replace("linear_damping: {x: 4.0,", "linear_damping: {x: 0.0,")
+    write(blind.parent / "vehicles" / "blind.yaml", text.replace("{kp: 150.0}", "{kp: 0, ki: 10}"))
+    (got,) = problems(blind)
+    assert got.path == "control.velocity.x.ki"
+    assert got.message.endswith(
+        "with kp 0: no ki makes it stable, not even 0: the rest of the loop (kp, the damping, "
+        "the loop beneath) must change"
+    ), got.message
+
+
 def test_periods_each_a_whole_number_of_the_next(blind: Path) -> None:
     profile = blind.parent / "vehicles" / "blind.yaml"
     for old, new, path, message in (

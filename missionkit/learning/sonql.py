@@ -16,6 +16,13 @@ Design notes (why it looks like this):
   good at here: the seeded initialization (as ``torch.nn.Linear``), the ``state_dict``
   named like ``nn.Linear`` layers, and the checkpoint file (``torch.save``, loaded with
   ``weights_only``). The tests hold the sweep to torch autograd.
+* A sweep is one batch gradient step of size ``alpha`` on 0.5 * the *mean* squared TD
+  error over the database: each sample moves the weights alpha / N of what a per-sample
+  back-propagation step of ``alpha`` (the papers' wording) would, N the samples stored
+  (up to Table 1's 50), so the database size also sets the pace of learning. Every
+  figure of ``benchmarks/RESULTS.md`` was measured with this step; a 10 times larger one
+  (alpha 1.0, a fifth of the summed loss's at 50 samples) learns URIS's yaw and X in half
+  the iterations but less surely (``RESULTS.md``, "Tried and rejected").
 * float64 throughout, all weights in one flat vector: "are the weights finite?",
   "publish" and "restore" are single copies.
 * Two weight copies: the *training* weights (only ever touched by the thread holding the
@@ -35,10 +42,10 @@ from __future__ import annotations
 
 import contextlib
 import dataclasses
+import io
 import logging
 import math
 import os
-import tempfile
 import threading
 import time
 from collections.abc import Callable, Iterator, Mapping
@@ -50,6 +57,7 @@ import numpy as np
 import torch
 from numpy.typing import ArrayLike, NDArray
 
+from missionkit.atomic import write_atomic
 from missionkit.learning import database, network
 from missionkit.learning.database import SampleDatabase, finite_vector
 from missionkit.learning.network import Layout, forward, grid_q, sweep
@@ -511,24 +519,9 @@ class SONQL:
         """
         target = Path(path)
         target.parent.mkdir(parents=True, exist_ok=True)
-        obj = self._checkpoint()
-        fd, tmp_name = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent)
-        try:
-            with os.fdopen(fd, "wb") as fh:
-                torch.save(obj, fh)
-                fh.flush()
-                os.fsync(fh.fileno())
-            os.replace(tmp_name, target)
-        except BaseException:
-            with contextlib.suppress(FileNotFoundError):
-                os.unlink(tmp_name)
-            raise
-        with contextlib.suppress(OSError):  # make the rename itself durable (POSIX)
-            dir_fd = os.open(target.parent, os.O_RDONLY)
-            try:
-                os.fsync(dir_fd)
-            finally:
-                os.close(dir_fd)
+        buffer = io.BytesIO()
+        torch.save(self._checkpoint(), buffer)
+        write_atomic(target, buffer.getvalue())
         return target
 
     @classmethod

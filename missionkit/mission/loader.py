@@ -21,7 +21,6 @@ from dataclasses import dataclass, field
 from pathlib import Path as FsPath
 from typing import Annotated, Any, Literal, NamedTuple, TypeVar, Union, get_args, get_origin
 
-import yaml
 from pydantic import BaseModel, Discriminator, Field, Tag, ValidationError, create_model
 from pydantic.fields import FieldInfo
 from pydantic_core import ErrorDetails
@@ -39,7 +38,7 @@ from missionkit.mission.errors import (
 )
 from missionkit.mission.models import BUILTIN_BEHAVIORS, CONDITION_KEYS, Mission
 from missionkit.mission.profile import VehicleProfile
-from missionkit.mission.yamlsource import Mark, SourceMap, parse_file, parse_text
+from missionkit.mission.yamlsource import Mark, SourceMap, dump, parse_file, parse_text
 from missionkit.profiles import BUILTIN_PROFILES, builtin_profile_path
 
 M = TypeVar("M", bound=BaseModel)
@@ -260,7 +259,7 @@ def _ordered(diagnostics: Iterable[Diagnostic], main_file: str) -> list[Diagnost
 
 def _yaml_text(data: Mapping[str, Any]) -> str:
     """A resolved mission as the run directory keeps it (keys in the file's order)."""
-    return str(yaml.safe_dump(dict(data), sort_keys=False, allow_unicode=True, width=100))
+    return dump(dict(data))
 
 
 class _Parsed(NamedTuple):
@@ -619,7 +618,6 @@ _KEYED: dict[str, tuple[str, tuple[str, ...], tuple[str, ...]]] = {
     "event": ("event", ("teleoperate", "target_motion"), ("at",)),
 }
 _DOF_NAMES = {"surge": "x", "sway": "y", "heave": "z"}
-_NAME_PATTERN = r"^[A-Za-z_][A-Za-z0-9_]*$"
 _QUOTED = re.compile(r"'((?:[^'\\]|\\.)*)'")
 
 
@@ -656,7 +654,7 @@ def _literal_message(where: _Where, err: ErrorDetails) -> str:
 
 
 def _pattern_message(pattern: str, value: Any) -> str:
-    if pattern == _NAME_PATTERN:
+    if pattern == NAME_PATTERN:
         return (
             "must be a name of letters, digits and '_' that does not start with a digit, "
             f"got {describe(value)}"

@@ -127,7 +127,9 @@ class Physics(StrictModel):
     quadratic_damping: dict[Dof, NonNegFloat] = Field(description="Quadratic damping per DOF.")
     weight: PosFloat = Field(description="Weight W = m g (N).")
     buoyancy: PosFloat = Field(description="Buoyancy B (N); B > W floats the vehicle up.")
-    dt: PosFloat = Field(0.01, description="Physics integration step (s).")
+    dt: float = Field(
+        0.01, ge=1e-6, allow_inf_nan=False, description="Physics integration step (s)."
+    )
 
 
 class PidGains(StrictModel):
@@ -403,5 +405,11 @@ def _rank(vectors: Sequence[Sequence[float]], tol: float = 1e-9) -> int:
 
 def _bounds(s: float, gains: PidGains, keys: Sequence[str]) -> str:
     """'ki below 12.5, kd below 0.3': the given gains scaled by ``s`` (the same ratio)."""
-    terms = [f"{k} below {s * getattr(gains, k):.4g}" for k in keys if getattr(gains, k)]
+    named = [k for k in keys if getattr(gains, k)]
+    if s <= 0.0:  # even without them (the loop beneath, or the plant, is the problem)
+        return (
+            f"no {' or '.join(named)} makes it stable, not even 0: the rest of the loop (kp, "
+            "the damping, the loop beneath) must change"
+        )
+    terms = [f"{k} below {s * getattr(gains, k):.4g}" for k in named]
     return ", ".join(terms) + (" (in the same ratio)" if len(terms) > 1 else "")

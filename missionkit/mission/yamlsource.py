@@ -153,11 +153,22 @@ class SafeSourceLoader(yaml.SafeLoader):
 
 
 # YAML 1.1 (PyYAML) reads 1e-3 and 1.0e3 as strings; a mission author means numbers.
-SafeSourceLoader.add_implicit_resolver(
-    _YAML + "float",
-    re.compile(r"^[-+]?(?:[0-9][0-9_]*)(?:\.[0-9_]*)?[eE][-+]?[0-9]+$"),
-    list("-+0123456789"),
-)
+_EXPONENT_FLOAT = re.compile(r"^[-+]?(?:[0-9][0-9_]*)(?:\.[0-9_]*)?[eE][-+]?[0-9]+$")
+SafeSourceLoader.add_implicit_resolver(_YAML + "float", _EXPONENT_FLOAT, list("-+0123456789"))
+
+
+class SafeSourceDumper(yaml.SafeDumper):
+    """Writes what :class:`SafeSourceLoader` reads back the same: the string "1e3" quoted,
+    where the plain dumper (whose YAML 1.1 reads it as a string) leaves it bare."""
+
+
+SafeSourceDumper.add_implicit_resolver(_YAML + "float", _EXPONENT_FLOAT, list("-+0123456789"))
+
+
+def dump(data: object) -> str:
+    """YAML text of ``data`` (plain data: safe dumping only) that this module loads back to
+    the same data."""
+    return yaml.dump(data, Dumper=SafeSourceDumper, sort_keys=False, allow_unicode=True, width=100)
 
 
 def _tag_name(tag: str) -> str:

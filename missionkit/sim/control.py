@@ -17,7 +17,6 @@ from missionkit.mission.profile import PidGains, VehicleProfile
 
 FloatArray = npt.NDArray[np.float64]
 
-_DOF_INDEX: dict[str, int] = {"x": 0, "y": 1, "z": 2, "yaw": 3}
 #: np.max without its Python-level wrapper (a third of its cost on 4 elements).
 _amax = np.maximum.reduce
 _TRANSLATIONAL: tuple[Dof, ...] = ("x", "y", "z")
@@ -71,6 +70,14 @@ class ThrustAllocator:
         return self.allocate_scaled(tau)[0]
 
 
+def _clamped(unsat: float, lim: float, error: float, period: float) -> tuple[float, float]:
+    """A PID's output clamped to +-``lim``, and its integrator's increment: none while the
+    output is saturated in the error's direction (clamping anti-windup)."""
+    out = min(max(unsat, -lim), lim)
+    saturated_same_way = (unsat > lim and error > 0.0) or (unsat < -lim and error < 0.0)
+    return out, 0.0 if saturated_same_way else error * period
+
+
 class VelocityController:
     """PID on one velocity DOF at the control period, with clamping anti-windup.
 
@@ -101,10 +108,7 @@ class VelocityController:
             derivative = -(measured - self._prev_measured) / self.period
         self._prev_measured = measured
         unsat = feedforward + self.kp * error + self.ki * self.integral + self.kd * derivative
-        lim = self.output_limit
-        out = min(max(unsat, -lim), lim)
-        saturated_same_way = (unsat > lim and error > 0.0) or (unsat < -lim and error < 0.0)
-        self._last_increment = 0.0 if saturated_same_way else error * self.period
+        out, self._last_increment = _clamped(unsat, self.output_limit, error, self.period)
         self.integral += self._last_increment
         return out
 
@@ -130,10 +134,8 @@ class DepthController:
         """Heave setpoint (m/s, positive down); the rate is the measured w (level vehicle)."""
         error = target_depth - depth
         unsat = self.kp * error + self.ki * self.integral - self.kd * heave_rate
-        lim = self.max_rate
-        out = min(max(unsat, -lim), lim)
-        if not ((unsat > lim and error > 0.0) or (unsat < -lim and error < 0.0)):
-            self.integral += error * self.period
+        out, increment = _clamped(unsat, self.max_rate, error, self.period)
+        self.integral += increment
         return out
 
 
@@ -155,7 +157,7 @@ class LowLevelControl:
         self.period = float(profile.control_period)
         self.allocator = ThrustAllocator(profile)
         self.hold_depth = None if hold_depth is None else float(hold_depth)
-        self._index = tuple(_DOF_INDEX[d] for d in self.dofs)
+        self._index = tuple(DOFS.index(d) for d in self.dofs)
         self._max = tuple(float(profile.max_velocity[d]) for d in self.dofs)
         lin = per_dof(profile.physics.linear_damping)
         quad = per_dof(profile.physics.quadratic_damping)

@@ -30,6 +30,7 @@ import numpy as np
 import numpy.typing as npt
 from numba import njit
 
+from missionkit.mission.base import DOFS
 from missionkit.mission.models import VehicleStart
 from missionkit.mission.profile import VehicleProfile
 from missionkit.sim.control import per_dof
@@ -38,7 +39,7 @@ from missionkit.sim.world import CONTACT_TOLERANCE, TankGeometry
 FloatArray = npt.NDArray[np.float64]
 
 #: Index of each DOF in eta/nu/tau (x/u/X, y/v/Y, z/w/Z, yaw/r/N).
-DOF_INDEX: dict[str, int] = {"x": 0, "y": 1, "z": 2, "yaw": 3}
+DOF_INDEX: dict[str, int] = {d: i for i, d in enumerate(DOFS)}
 
 
 @dataclass(frozen=True)
