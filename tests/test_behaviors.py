@@ -729,7 +729,9 @@ def test_background_learning_sweeps_as_the_mode_does(
     u.start_background()
     try:
         assert u.learner.background_running is (mode in ("learning", "adapting"))
-        deadline = time.perf_counter() + 0.3
+        # a thread that sweeps is seen at its first sweep (a busy machine may take a
+        # while); one that must not is watched for 0.3 s
+        deadline = time.perf_counter() + (10.0 if threaded else 0.3)
         while time.perf_counter() < deadline and u.learner.sweeps == before:
             time.sleep(0.01)
     finally:

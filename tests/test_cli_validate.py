@@ -204,6 +204,16 @@ def test_a_profile_whose_thrusters_cannot_drive_a_dof() -> None:
     ]
 
 
+def test_a_camera_whose_range_window_is_empty() -> None:
+    uris = next(p for p in PROFILES if p.stem == "uris")
+    code, out, _ = run("validate", str(uris), "--set=sensors.camera.min_range=5")
+    assert code == 2
+    assert out.splitlines()[0] == (
+        "--set:1:26: sensors.camera.min_range: must be less than max_range (5 >= 3): the "
+        "camera would never see the target"
+    )
+
+
 def test_a_profile_is_not_a_mission_to_run() -> None:
     code, out, _ = run("tree", str(PROFILES[0]))
     assert code == 2

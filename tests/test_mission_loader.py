@@ -7,6 +7,7 @@ those, at exactly those places, in one pass.
 
 from __future__ import annotations
 
+import codecs
 import os
 import re
 import tempfile
@@ -216,6 +217,12 @@ def test_undecodable_bytes(tmp_path: Path) -> None:
     (d,) = problems(path)
     assert (d.line, d.col, d.path) == (3, 17, "")
     assert "not UTF-8" in d.message and "0xe9" in d.message
+    # a UTF-16 file (its BOM says so) with a lone surrogate: its place counted in its text
+    text = "name: m\nvehicle: uris\ndescription: caf".encode("utf-16-le")
+    path.write_bytes(codecs.BOM_UTF16_LE + text + b"\x00\xd8" + "x\n".encode("utf-16-le"))
+    (d,) = problems(path)
+    assert (d.line, d.col, d.path) == (3, 17, "")
+    assert d.message.startswith("not UTF-16 (its BOM says so) text"), d.message
 
 
 def test_missing_file(tmp_path: Path) -> None:
@@ -228,13 +235,14 @@ def test_directory(tmp_path: Path) -> None:
     assert (d.line, d.col) == (1, 1) and "is a directory" in d.message
 
 
-def test_alias_bomb_fails_fast() -> None:
-    import time
-
-    start = time.perf_counter()
-    (d,) = problems(ROOT / "tests" / "malformed" / "alias_bomb.yaml")
-    assert time.perf_counter() - start < 2.0
-    assert "alias bomb" in d.message
+def test_a_long_file_is_refused_where_it_passes_the_bound(tmp_path: Path) -> None:
+    """Not after reading all of it: composition stops at the value past the bound (the
+    alias bomb's is its own file in tests/malformed/)."""
+    path = tmp_path / "long.yaml"
+    path.write_text("name: m\njunk:\n" + "  - 0\n" * 150_000)
+    (d,) = problems(path)
+    assert d.message == "the file holds more than 100000 values: not a mission"
+    assert 99_000 < d.line < 100_010  # about the 100000th value's line, far from the end
 
 
 # --------------------------------------------------------------------------- positions

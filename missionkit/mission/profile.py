@@ -245,6 +245,15 @@ class VehicleProfile(StrictModel):
                         f"controlled in '{d}'",
                     )
                 )
+        camera = self.sensors.camera
+        if camera is not None and camera.min_range >= camera.max_range:
+            out.append(
+                Problem(
+                    ("sensors", "camera", "min_range"),
+                    f"must be less than max_range ({camera.min_range:g} >= {camera.max_range:g}):"
+                    " the camera would never see the target",
+                )
+            )
         if self.control_period > self.behavior_period:
             out.append(
                 Problem(

@@ -115,6 +115,7 @@ class SafeSourceLoader(yaml.SafeLoader):
         super().__init__(stream)
         self._sizes: dict[int, int] = {}
         self._depth = 0
+        self._written = 0  # nodes in the text itself (aliases not expanded)
 
     def compose_node(self, parent: Node | None, index: int) -> Node | None:
         event = self.peek_event()  # type: ignore[no-untyped-call]
@@ -137,6 +138,11 @@ class SafeSourceLoader(yaml.SafeLoader):
                     "(recursive aliases are not allowed)",
                 )
         else:
+            self._written += 1
+            if self._written > MAX_NODES:  # a long text, found before its end
+                raise _Stop(
+                    event.start_mark, f"the file holds more than {MAX_NODES} values: not a mission"
+                )
             size = 1
             if isinstance(node, SequenceNode):
                 size += sum(self._sizes[id(c)] for c in node.value)
@@ -146,8 +152,8 @@ class SafeSourceLoader(yaml.SafeLoader):
         if size > MAX_NODES:
             raise _Stop(
                 event.start_mark,
-                f"the document expands to more than {MAX_NODES} nodes "
-                "(too many aliases: an alias bomb?)",
+                f"the document expands to more than {MAX_NODES} values through its aliases "
+                "(an alias bomb?)",
             )
         return node
 
@@ -252,7 +258,16 @@ class _Builder:
                 node.start_mark, path, f"a mapping key must be a plain value, not {_kind(node)}"
             )
             return _INVALID
-        return self.scalar(node, path)
+        key = self.scalar(node, path)
+        if key is not _INVALID and not isinstance(key, str):  # every key here is a name
+            self.problem(
+                node.start_mark,
+                path,
+                f"the key {node.value!r} reads as {describe(key)}, not as a name (YAML 1.1: "
+                f"on/off/yes/no are booleans, ~ is null): quote it if it is one",
+            )
+            return _INVALID
+        return key
 
     def entries(self, node: MappingNode, path: Path) -> list[tuple[Node, Node]]:
         """The mapping's (key, value) pairs with ``<<`` merges resolved, later pairs winning.
@@ -373,11 +388,13 @@ def _decode(raw: bytes, file: str) -> str:
     try:
         return raw.decode(encoding)
     except UnicodeDecodeError as e:
+        # utf-8-sig counts from after its BOM; the UTF-16/32 codecs from the file's start
         start = e.start + (3 if encoding == "utf-8-sig" and raw.startswith(codecs.BOM_UTF8) else 0)
-        line = raw.count(b"\n", 0, start) + 1
-        line_start = raw.rfind(b"\n", 0, start) + 1
-        col = len(raw[line_start:start].decode("utf-8", "replace")) + 1
-        message = f"not UTF-8 text: byte {raw[start]:#04x} cannot be decoded"
+        before = raw[:start].decode(encoding, "replace")  # the text up to the bad bytes
+        line = before.count("\n") + 1
+        col = len(before) - (before.rfind("\n") + 1) + 1
+        name = "UTF-8" if encoding == "utf-8-sig" else f"{encoding.upper()} (its BOM says so)"
+        message = f"not {name} text: byte {raw[start]:#04x} cannot be decoded"
         raise MissionInvalid([Diagnostic(file, line, col, "", message)]) from None
 
 

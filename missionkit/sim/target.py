@@ -79,11 +79,8 @@ class TargetMover:
             self._done = False
         elif isinstance(motion, RandomWalkMotion):
             self._heading = float(self.rng.uniform(-math.pi, math.pi))
-            half = (
-                self.tank.radius
-                if self.tank.shape == "cylinder"
-                else min(self.tank.half_length, self.tank.half_width)
-            )
+            # a cylinder's half length and width are its radius
+            half = min(self.tank.half_length, self.tank.half_width)
             self._margin = min(float(motion.margin), 0.9 * half)
 
     def step(self, dt: float, vehicle: FloatArray | None = None) -> None:

@@ -1,5 +1,5 @@
 # billion laughs: stopped while composing, before anything expands it
-# expect: 9:6: <root>: expands to more than 100000 nodes
+# expect: 9:6: <root>: expands to more than 100000 values through its aliases
 lol:
   a: &a [lol, lol, lol, lol, lol, lol, lol, lol, lol]
   b: &b [*a, *a, *a, *a, *a, *a, *a, *a, *a]
