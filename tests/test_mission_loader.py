@@ -371,6 +371,16 @@ def test_override_diagnostics_point_at_the_option() -> None:
     assert d.message == "expected a number, got the string 'fast'"
 
 
+@pytest.mark.parametrize(
+    ("value", "got"), [("1e17", "1e+17"), ("12.0", "12"), ("10.5", "10.5"), (".inf", None)]
+)
+def test_a_number_out_of_bounds_is_shown_as_written(value: str, got: str | None) -> None:
+    (d,) = problems(MISSIONS / "uris_follow.yaml", f"tasks.4.events.0.target_motion.speed={value}")
+    assert d.message == (
+        "must be finite (got inf)" if got is None else f"must be <= 10 (got {got})"
+    )
+
+
 def test_override_of_an_unknown_key_says_did_you_mean() -> None:
     option = "behaviors.target_following.dofs.yaw.sonql.alpah=0.2"
     (d,) = problems(MISSIONS / "uris_follow.yaml", option)

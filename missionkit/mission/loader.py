@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import dataclasses
 import functools
-import math
 import operator
 import re
 import types
@@ -580,7 +579,8 @@ def _value_at(data: Any, path: Iterable[str | int]) -> Any:
 
 
 def _num(v: Any) -> str:
-    if isinstance(v, float) and v.is_integer() and not math.isinf(v):
+    """2.0 as 2, 1e17 as 1e+17 (not 100000000000000000), 0.1 as 0.1."""
+    if isinstance(v, float) and v.is_integer() and abs(v) < 1e15:
         return str(int(v))
     return repr(v)
 
