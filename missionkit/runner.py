@@ -34,13 +34,12 @@ from missionkit.deliberative import (
 )
 from missionkit.mission.loader import LoadedMission
 from missionkit.mission.models import CONVERGENCE_THRESHOLD, CONVERGENCE_WINDOW
-from missionkit.mission.profile import CAMERA_VARIABLES
 from missionkit.sim.control import LowLevelControl
 from missionkit.sim.sensors import Camera, Positioning
 from missionkit.sim.target import TargetMover
 from missionkit.sim.vehicle import SimulationDiverged, Vehicle
 from missionkit.sim.world import TankGeometry
-from missionkit.telemetry import RunDirectory
+from missionkit.telemetry import Layout, RunDirectory
 
 EXIT_CODES = {"success": 0, "failure": 1, "aborted": 1, "interrupted": 130}
 
@@ -185,55 +184,23 @@ class MissionRun:
         self.coordinator: Coordinator | None = None
         self.task_results: list[dict[str, Any]] = []
         self.dir: RunDirectory | None = None
-        # Telemetry keys, made once (a row is built every step): every response there is,
-        # the behaviors', every coordination node's (ids count from the root: a task with
-        # fewer behaviors leaves the last ones empty; the task column says which tree it
-        # was) and the coordinated one.
+        # Telemetry columns, laid out once (a row is built every step): every response
+        # there is, the behaviors', every coordination node's (ids count from the root: a
+        # task with fewer behaviors leaves the last ones empty; the task column says which
+        # tree it was) and the coordinated one.
         spec = m.coordinator
-        responders = [
-            *m.priority,
-            *(node.id for node in compile_tree(spec.type, m.priority, spec.k).nodes),
-            "coordinated",
-        ]
-        self._resp_keys = {
-            name: (f"{name}.activation", tuple(f"{name}.{d}" for d in self.dofs))
-            for name in responders
-        }
-        self._learned_keys = {
-            ref: (
-                tuple(f"{ref}.s{i}" for i in range(len(self.layer.dof_state_names(ref)))),
-                f"{ref}.reward",
-                f"{ref}.explore",
-                f"{ref}.mean20",
-                f"{ref}.mode",
-            )
-            for ref in self.learned
-        }
-        self.columns = self._columns()
-        # Where each part of a row goes (a row is a list in column order, filled by slices).
-        at = {c: i for i, c in enumerate(self.columns)}
-        self._pose_at = (at["x"], at["u"], at["target_x"])
-        self._camera_at = [(at[k], k) for k in CAMERA_VARIABLES if k in at]
-        self._wall_at = at["wall_distance"]
-        self._resp_at = {name: at[keys[0]] for name, keys in self._resp_keys.items()}
-        self._learned_at = [
-            (ref, at[keys[0][0]], len(keys[0])) for ref, keys in self._learned_keys.items()
-        ]
+        self.layout = Layout(
+            dofs=self.dofs,
+            camera=self.camera is not None,
+            responders=[
+                *m.priority,
+                *(node.id for node in compile_tree(spec.type, m.priority, spec.k).nodes),
+                "coordinated",
+            ],
+            learned={ref: len(self.layer.dof_state_names(ref)) for ref in self.learned},
+        )
+        self.columns = self.layout.columns
         self.last_action: Response | None = None  # the last coordinated response
-
-    # ------------------------------------------------------------------ telemetry layout
-
-    def _columns(self) -> list[str]:
-        cols = ["t", "task", "x", "y", "z", "yaw", "u", "v", "w", "r"]
-        cols += ["target_x", "target_y", "target_z"]
-        if self.camera is not None:
-            cols += list(CAMERA_VARIABLES)
-        cols += ["wall_distance", "collisions"]
-        for activation, dof_keys in self._resp_keys.values():
-            cols += [activation, *dof_keys]
-        for state_keys, *others in self._learned_keys.values():
-            cols += [*state_keys, *others]
-        return cols
 
     # ------------------------------------------------------------------ the loop
 
@@ -332,24 +299,25 @@ class MissionRun:
         """This step's telemetry row, in :attr:`columns` order (None: no value this step)."""
         assert self.task is not None and self.coordinator is not None
         v = self.vehicle
+        at = self.layout
         row: list[object] = [None] * len(self.columns)
         row[0], row[1] = self.t, self.task.name
-        eta, nu, target = self._pose_at
+        eta, nu, target = at.pose
         row[eta : eta + 4] = v.eta.tolist()
         row[nu : nu + 4] = v.nu.tolist()
         row[target : target + 3] = self.target.position.tolist()
-        for i, key in self._camera_at:
+        for i, key in at.camera:
             row[i] = readings.get(key)
-        i = self._wall_at
+        i = at.wall
         row[i], row[i + 1] = facts.wall_distance, self.collisions
         n = len(self.dofs)
         nodes = self.coordinator.node_outputs()
         for name, resp in [*responses.items(), *nodes, ("coordinated", final)]:
-            i = self._resp_at[name]
+            i = at.responses[name]
             row[i] = resp.activation
             row[i + 1 : i + 1 + n] = resp.action.tolist()
         modes = self.task.modes
-        for ref, i, k in self._learned_at:
+        for ref, i, k in at.learned:
             st = self.layer.dof_telemetry(ref)
             row[i : i + k] = st.state.tolist()
             row[i + k : i + k + 4] = (

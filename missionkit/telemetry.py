@@ -17,6 +17,7 @@ from pathlib import Path
 from typing import IO, Any
 
 from missionkit.atomic import write_atomic
+from missionkit.mission.profile import CAMERA_VARIABLES
 
 #: Characters that make csv.writer (the excel dialect) quote a cell.
 _NEEDS_QUOTES = re.compile(r'["\r\n]')
@@ -47,6 +48,45 @@ def _cell(v: object) -> str:
     if isinstance(v, float):
         return "" if math.isnan(v) else repr(round(v, 6))
     return str(v)
+
+
+class Layout:
+    """The columns of ``telemetry.csv`` and where each part of a row goes (a row is a list
+    in column order, filled by slices): time and task, the vehicle's pose and velocity,
+    the target, the camera's readings (with a camera), the wall, then per responder (each
+    behavior, each coordination node, the coordinated action) its activation and action
+    per DOF, then per learned DOF its state, reward, whether the action explored, the mean
+    of its last 20 rewards and its mode."""
+
+    POSE = ("x", "y", "z", "yaw", "u", "v", "w", "r")
+
+    def __init__(
+        self,
+        dofs: Sequence[str],
+        camera: bool,
+        responders: Sequence[str],
+        learned: Mapping[str, int],
+    ) -> None:
+        cols = ["t", "task", *self.POSE, "target_x", "target_y", "target_z"]
+        if camera:
+            cols += CAMERA_VARIABLES
+        cols += ["wall_distance", "collisions"]
+        for name in responders:
+            cols += [f"{name}.activation", *(f"{name}.{d}" for d in dofs)]
+        for ref, states in learned.items():
+            cols += [f"{ref}.s{i}" for i in range(states)]
+            cols += [f"{ref}.{k}" for k in ("reward", "explore", "mean20", "mode")]
+        self.columns: list[str] = cols
+        at = {c: i for i, c in enumerate(cols)}
+        #: where the pose, the velocity and the target's position start
+        self.pose = (at["x"], at["u"], at["target_x"])
+        self.camera = [(at[k], k) for k in CAMERA_VARIABLES if k in at]
+        self.wall = at["wall_distance"]  # then the collisions
+        #: responder -> its activation's column (its action's follow)
+        self.responses = {name: at[f"{name}.activation"] for name in responders}
+        #: (ref, its first state column, the state's size): reward, explore, mean20 and
+        #: mode follow the state
+        self.learned = [(ref, at[f"{ref}.s0"], n) for ref, n in learned.items()]
 
 
 class RunDirectory:
