@@ -568,6 +568,52 @@ def show(
         raise typer.Exit(EXIT_INVALID) from None
 
 
+@app.command()
+def compare(
+    first: Annotated[Path, typer.Argument(metavar="A", help="A sweep directory (the baseline).")],
+    second: Annotated[Path, typer.Argument(metavar="B", help="Another sweep directory.")],
+    focus: Annotated[
+        str | None,
+        typer.Option("--focus", metavar="TASK", help="The task whose mean rewards count."),
+    ] = None,
+) -> None:
+    """Two sweeps' counts side by side (a variant against the shipped mission), each
+    difference with its 95% interval: "differs" only where it excludes 0 (exit 2 if a
+    directory is not a sweep's)."""
+    from rich import box
+    from rich.table import Table
+
+    from missionkit.sweep import compare as compare_runs
+
+    sweeps = [_read_sweep(d) for d in (first, second)]
+    focus = focus or sweeps[0][0].get("focus")
+    table = Table(box=box.SIMPLE_HEAD, title_justify="left")
+    table.title = f"A {first} ({len(sweeps[0][1])} runs)  B {second} ({len(sweeps[1][1])} runs)"
+    for name in ("measure", "A", "B", "B - A (95% interval)"):
+        table.add_column(name, overflow="fold")
+    for row in compare_runs(sweeps[0][1], sweeps[1][1], focus):
+        table.add_row(*(escape(cell) for cell in row))
+    out.print(table)
+
+
+def _read_sweep(directory: Path) -> tuple[dict[str, Any], list[dict[str, Any]]]:
+    """A sweep directory's report and its runs' summaries, or exit 2 saying why not."""
+    try:
+        report = json.loads((directory / "report.json").read_text(encoding="utf-8"))
+        lines = (directory / "summaries.jsonl").read_text(encoding="utf-8").splitlines()
+        runs = [json.loads(line) for line in lines if line.strip()]
+    except FileNotFoundError as e:
+        print_plain(f"{directory}: no {Path(str(e.filename)).name}: not a sweep directory", err)
+        raise typer.Exit(EXIT_INVALID) from None
+    except (OSError, UnicodeDecodeError, ValueError) as e:
+        print_plain(f"{directory}: cannot read the sweep: {e}", err)
+        raise typer.Exit(EXIT_INVALID) from None
+    if not isinstance(report, dict) or not runs:
+        print_plain(f"{directory}: not a sweep written by missionkit sweep", err)
+        raise typer.Exit(EXIT_INVALID)
+    return report, runs
+
+
 def _print_events(path: Path) -> None:
     """The run's events as a timeline (a line cut by a crash ends it)."""
     from missionkit.display import events_timeline

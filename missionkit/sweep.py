@@ -113,16 +113,77 @@ def interval(k: int, n: int, z: float = 1.96) -> tuple[float, float]:
     return max(0.0, center - half), min(1.0, center + half)
 
 
-def share(k: int, n: int) -> str:
+def share(k: int, n: int, label: str = "95% interval ") -> str:
     """``k/n`` with its 95% interval, as the report shows every count."""
     lo, hi = interval(k, n)
     width = 100 * (hi - lo)  # in percent; two significant digits of it shown
     digits = max(0, min(3, 1 - math.floor(math.log10(width))))
-    return f"{k}/{n} (95% interval {100 * lo:.{digits}f}-{100 * hi:.{digits}f}%)"
+    return f"{k}/{n} ({label}{100 * lo:.{digits}f}-{100 * hi:.{digits}f}%)"
 
 
 def _stats(values: Sequence[float]) -> str:
     return f"median {statistics.median(values):.0f}, max {max(values):.0f}" if values else "-"
+
+
+def difference(k1: int, n1: int, k2: int, n2: int) -> tuple[float, float, float]:
+    """The difference of two rates, ``k2/n2 - k1/n1``, and its 95% interval (Newcombe's
+    hybrid score interval, from the two Wilson intervals): whether a variant's count differs
+    from the shipped one's by more than seed noise (the interval excludes 0)."""
+    p1, p2 = k1 / n1, k2 / n2
+    l1, u1 = interval(k1, n1)
+    l2, u2 = interval(k2, n2)
+    d = p2 - p1
+    return d, d - math.hypot(p2 - l2, u1 - p1), d + math.hypot(u2 - p2, p1 - l1)
+
+
+def _refs(runs: Sequence[dict[str, Any]]) -> list[str]:
+    return list(dict.fromkeys(ref for r in runs for ref in r["learning"]))
+
+
+def _converged(runs: Sequence[dict[str, Any]], ref: str) -> list[int]:
+    its = [r["learning"][ref]["iterations_to_converge"] for r in runs if ref in r["learning"]]
+    return [i for i in its if i is not None]
+
+
+def _means(runs: Sequence[dict[str, Any]], focus: str, ref: str) -> list[float]:
+    return [m for r in runs if (m := task_mean(r, focus, ref)) is not None]
+
+
+def counts(runs: Sequence[dict[str, Any]], focus: str | None = None) -> dict[str, tuple[int, int]]:
+    """The report's counts as (k, n): missions that succeed, each learned DOF converged
+    within the papers' iterations and following in the ``focus`` task, runs without a
+    collision (what :func:`compare` sets side by side)."""
+    n = len(runs)
+    out = {"missions that succeed": (sum(r["outcome"] == "success" for r in runs), n)}
+    for ref in _refs(runs):
+        within = sum(i <= WITHIN_ITERATIONS for i in _converged(runs, ref))
+        out[f"{ref}: within {WITHIN_ITERATIONS} iterations"] = (within, n)
+        means = _means(runs, focus, ref) if focus is not None else []
+        if means:
+            good = sum(m >= GOOD_MEAN_REWARD for m in means)
+            out[f"{ref}: mean reward >= {GOOD_MEAN_REWARD} in {focus}"] = (good, len(means))
+    out["runs without a collision"] = (sum(r["safety"]["collisions"] == 0 for r in runs), n)
+    return out
+
+
+def compare(
+    a: Sequence[dict[str, Any]], b: Sequence[dict[str, Any]], focus: str | None = None
+) -> list[tuple[str, str, str, str]]:
+    """(measure, A, B, B - A) rows of two sweeps' counts (a variant against the shipped
+    mission, on the same or other seeds), the difference with its 95% interval and
+    "differs" where that excludes 0."""
+    ca, cb = counts(a, focus), counts(b, focus)
+    rows = []
+    for measure in dict.fromkeys([*ca, *cb]):
+        a_shown, b_shown = (share(*c[measure], label="") if measure in c else "-" for c in (ca, cb))
+        if measure not in ca or measure not in cb:
+            rows.append((measure, a_shown, b_shown, "-"))
+            continue
+        d, lo, hi = difference(*ca[measure], *cb[measure])
+        verdict = "differs" if lo > 0 or hi < 0 else "within noise"
+        change = f"{100 * d:+.3g} pp ({100 * lo:+.3g} to {100 * hi:+.3g}): {verdict}"
+        rows.append((measure, a_shown, b_shown, change))
+    return rows
 
 
 def report(runs: Sequence[dict[str, Any]], focus: str | None = None) -> list[tuple[str, str]]:
@@ -132,7 +193,8 @@ def report(runs: Sequence[dict[str, Any]], focus: str | None = None) -> list[tup
     n = len(runs)
     if not n:
         return [("runs", "0")]
-    rows = [("missions that succeed", share(sum(r["outcome"] == "success" for r in runs), n))]
+    c = counts(runs, focus)
+    rows = [("missions that succeed", share(*c["missions that succeed"]))]
     ended = collections.Counter(
         f"{t['name']} ({t['outcome']})"
         for r in runs
@@ -142,27 +204,22 @@ def report(runs: Sequence[dict[str, Any]], focus: str | None = None) -> list[tup
     if ended:
         failed = ", ".join(f"{k}: {v}" for k, v in sorted(ended.items()))
         rows.append(("tasks that did not succeed", failed))
-    for ref in dict.fromkeys(ref for r in runs for ref in r["learning"]):
-        its = [r["learning"][ref]["iterations_to_converge"] for r in runs if ref in r["learning"]]
-        conv = [i for i in its if i is not None]
-        within = sum(i <= WITHIN_ITERATIONS for i in conv)
+    for ref in _refs(runs):
+        conv = _converged(runs, ref)
+        within = share(*c[f"{ref}: within {WITHIN_ITERATIONS} iterations"])
         rows.append(
             (
                 f"{ref}: converged (mean{CONVERGENCE_WINDOW} >= {CONVERGENCE_THRESHOLD})",
-                f"{len(conv)}/{n}, within {WITHIN_ITERATIONS} iterations {share(within, n)}; "
-                f"{_stats(conv)}",
+                f"{len(conv)}/{n}, within {WITHIN_ITERATIONS} iterations {within}; {_stats(conv)}",
             )
         )
-        if focus is None:
-            continue
-        means = [m for r in runs if (m := task_mean(r, focus, ref)) is not None]
-        if means:
-            good = sum(m >= GOOD_MEAN_REWARD for m in means)
+        good = c.get(f"{ref}: mean reward >= {GOOD_MEAN_REWARD} in {focus}")
+        if good is not None:
             rows.append(
                 (
                     f"{ref}: mean reward in {focus}",
-                    f"median {statistics.median(means):.2f}, >= {GOOD_MEAN_REWARD} in "
-                    f"{share(good, len(means))}",
+                    f"median {statistics.median(_means(runs, str(focus), ref)):.2f}, "
+                    f">= {GOOD_MEAN_REWARD} in {share(*good)}",
                 )
             )
     walls = [w for r in runs if (w := r["safety"]["min_wall_distance_m"]) is not None]

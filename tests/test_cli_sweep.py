@@ -173,3 +173,18 @@ def test_a_sweep_shows_the_missions_warnings(write_mission: Any, tmp_path: Path)
     code, output = invoke("sweep", write_mission(SHORT), "--seeds", "0", "--out", tmp_path / "s")
     assert code == 0
     assert "tasks.1.name: warning: 'target_following.x' acts greedily" in output
+
+
+def test_two_sweeps_side_by_side(write_mission: Any, tmp_path: Path) -> None:
+    path = write_mission(SHORT)
+    for name, seeds in (("a", "0-1"), ("b", "2-4")):
+        code, _ = invoke("sweep", path, "--seeds", seeds, "--out", tmp_path / name, "--quiet")
+        assert code == 0
+    code, output = invoke("compare", tmp_path / "a", tmp_path / "b")
+    assert code == 0, output
+    text = " ".join(output.split())
+    assert "(2 runs)" in text and "(3 runs)" in text
+    assert f"{share(2, 2, '')} {share(3, 3, '')}" in text  # the counts of every measure
+    assert "within noise" in text and "differs" not in text  # 2 and 3 runs say little
+    code, output = invoke("compare", tmp_path / "a", tmp_path)
+    assert code == 2 and "no report.json: not a sweep directory" in output

@@ -13,7 +13,17 @@ from missionkit.behaviors import Behavior, Observation, registry
 from missionkit.coordination import Response
 from missionkit.mission.errors import Diagnostic, MissionInvalid
 from missionkit.runner import MissionRun
-from missionkit.sweep import failed, interval, report, share, sweep, task_mean
+from missionkit.sweep import (
+    compare,
+    counts,
+    difference,
+    failed,
+    interval,
+    report,
+    share,
+    sweep,
+    task_mean,
+)
 
 TASKS = [
     {
@@ -130,3 +140,49 @@ def test_a_run_that_crashes_is_a_failed_run_of_the_sweep(
     assert crashed["tasks"][0]["outcome"] == "failure"
     assert failed(runs) == ["seed 1: failure (learn_yaw failure; ZeroDivisionError: seed 1's bug)"]
     assert dict(report(runs))["missions that succeed"] == share(2, 3)
+
+
+@pytest.mark.parametrize(
+    ("a", "b", "expected"),
+    [  # Newcombe (1998), Statistics in Medicine 17: 873-890, Table II, method 10
+        ((48, 80), (56, 70), (0.0524, 0.3339)),
+        ((3, 10), (9, 10), (0.1705, 0.8090)),
+        ((0, 10), (0, 10), (-0.2775, 0.2775)),
+    ],
+)
+def test_a_difference_of_rates_has_newcombes_interval(
+    a: tuple[int, int], b: tuple[int, int], expected: tuple[float, float]
+) -> None:
+    d, lo, hi = difference(*a, *b)
+    assert d == pytest.approx(b[0] / b[1] - a[0] / a[1])
+    assert (round(lo, 4), round(hi, 4)) == expected
+
+
+def _summary(seed: int, ok: bool, converged: int | None, follow: float) -> dict[str, Any]:
+    ref = "f.x"
+    return {
+        "seed": seed,
+        "outcome": "success" if ok else "failure",
+        "learning": {ref: {"iterations_to_converge": converged}},
+        "tasks": [{"name": "follow", "outcome": "success", "mean_reward": {ref: follow}}],
+        "safety": {"collisions": 0, "min_wall_distance_m": 0.5},
+    }
+
+
+def test_two_sweeps_compared_count_by_count() -> None:
+    a = [_summary(s, True, 100, 0.9) for s in range(200)]
+    b = [_summary(s, s >= 40, 400 if s < 40 else 100, 0.9 if s % 100 else 0.1) for s in range(200)]
+    assert counts(b, "follow") == {
+        "missions that succeed": (160, 200),
+        "f.x: within 350 iterations": (160, 200),
+        "f.x: mean reward >= 0.7 in follow": (198, 200),
+        "runs without a collision": (200, 200),
+    }
+    rows = {measure: (sa, sb, change) for measure, sa, sb, change in compare(a, b, "follow")}
+    assert rows["missions that succeed"][:2] == (share(200, 200, ""), share(160, 200, ""))
+    assert (
+        rows["missions that succeed"][2].startswith("-20 pp (")
+        and "differs" in rows["missions that succeed"][2]
+    )
+    assert rows["f.x: mean reward >= 0.7 in follow"][2].endswith("within noise")  # 2 of 200
+    assert rows["runs without a collision"][2].endswith("within noise")
