@@ -461,12 +461,15 @@ def _sweep_into(
     runs: list[dict[str, Any]] = []
     progress = contextlib.nullcontext() if quiet else out.status("")
     summaries = (target / "summaries.jsonl").open("w", encoding="utf-8")
-    with summaries, progress as status, _on_signals(_raise_interrupt):
+    interrupt = _Interrupt()
+    with summaries, progress as status, _on_signals(interrupt):
         try:
             for summary in iter_sweep(file, seeds, overrides, workers or os.cpu_count() or 1):
-                runs.append(summary)
-                summaries.write(json.dumps(summary) + "\n")
-                summaries.flush()  # a run done is a run kept, whatever comes next
+                # the report and the file count the same runs: a signal waits till both have it
+                with interrupt.held():
+                    runs.append(summary)
+                    summaries.write(json.dumps(summary) + "\n")
+                    summaries.flush()  # a run done is a run kept, whatever comes next
                 if status is not None:
                     bad = sum(r["outcome"] != "success" for r in runs)
                     status.update(f"{len(runs)}/{len(seeds)} seeds run, {bad} did not succeed")
@@ -489,9 +492,32 @@ def _on_signals(handler: Callable[[int, object], None]) -> Iterator[None]:
             signal.signal(s, restore)
 
 
-def _raise_interrupt(signum: int, frame: object) -> None:
-    """A signal stops a sweep between runs (those done are kept and reported)."""
-    raise KeyboardInterrupt
+class _Interrupt:
+    """A signal handler that stops a sweep between runs (those done are kept and reported)
+    by raising KeyboardInterrupt, held back while :meth:`held` keeps a run's record whole
+    (a signal reaches Python in the main thread whichever thread the OS gives it to, so
+    masking it there would not hold it)."""
+
+    def __init__(self) -> None:
+        self._holding = False
+        self._pending = False
+
+    def __call__(self, signum: int, frame: object) -> None:
+        if self._holding:
+            self._pending = True
+            return
+        raise KeyboardInterrupt
+
+    @contextlib.contextmanager
+    def held(self) -> Iterator[None]:
+        self._holding = True
+        try:
+            yield
+        finally:
+            self._holding = False
+        if self._pending:
+            self._pending = False
+            raise KeyboardInterrupt
 
 
 def _print_sweep(doc: dict[str, Any], target: Path) -> None:
@@ -578,8 +604,8 @@ def compare(
     ] = None,
 ) -> None:
     """Two sweeps' counts side by side (a variant against the shipped mission), each
-    difference with its 95% interval: "differs" only where it excludes 0 (exit 2 if a
-    directory is not a sweep's)."""
+    difference with its 95% interval ("differs" only where it excludes 0), and of the seeds
+    both ran those that fail in one only (exit 2 if a directory is not a sweep's)."""
     from rich import box
     from rich.table import Table
 
@@ -589,7 +615,7 @@ def compare(
     focus = focus or sweeps[0][0].get("focus")
     table = Table(box=box.SIMPLE_HEAD, title_justify="left")
     table.title = f"A {first} ({len(sweeps[0][1])} runs)  B {second} ({len(sweeps[1][1])} runs)"
-    for name in ("measure", "A", "B", "B - A (95% interval)"):
+    for name in ("measure", "A", "B", "B - A (95% interval)", "the seeds both ran"):
         table.add_column(name, overflow="fold")
     for row in compare_runs(sweeps[0][1], sweeps[1][1], focus):
         table.add_row(*(escape(cell) for cell in row))

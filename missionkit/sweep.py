@@ -149,41 +149,79 @@ def _means(runs: Sequence[dict[str, Any]], focus: str, ref: str) -> list[float]:
     return [m for r in runs if (m := task_mean(r, focus, ref)) is not None]
 
 
-def counts(runs: Sequence[dict[str, Any]], focus: str | None = None) -> dict[str, tuple[int, int]]:
-    """The report's counts as (k, n): missions that succeed, each learned DOF converged
-    within the papers' iterations and following in the ``focus`` task, runs without a
-    collision (what :func:`compare` sets side by side)."""
-    n = len(runs)
-    out = {"missions that succeed": (sum(r["outcome"] == "success" for r in runs), n)}
+def passes(runs: Sequence[dict[str, Any]], focus: str | None = None) -> dict[str, dict[int, bool]]:
+    """Per measure the report counts, each run's seed and whether it passed: the mission
+    succeeded, each learned DOF converged within the papers' iterations and followed in the
+    ``focus`` task (runs that reached it), the run had no collision."""
+    out: dict[str, dict[int, bool]] = {
+        "missions that succeed": {r["seed"]: r["outcome"] == "success" for r in runs}
+    }
     for ref in _refs(runs):
-        within = sum(i <= WITHIN_ITERATIONS for i in _converged(runs, ref))
-        out[f"{ref}: within {WITHIN_ITERATIONS} iterations"] = (within, n)
-        means = _means(runs, focus, ref) if focus is not None else []
-        if means:
-            good = sum(m >= GOOD_MEAN_REWARD for m in means)
-            out[f"{ref}: mean reward >= {GOOD_MEAN_REWARD} in {focus}"] = (good, len(means))
-    out["runs without a collision"] = (sum(r["safety"]["collisions"] == 0 for r in runs), n)
+        out[f"{ref}: within {WITHIN_ITERATIONS} iterations"] = {
+            r["seed"]: (i := r["learning"].get(ref, {}).get("iterations_to_converge")) is not None
+            and i <= WITHIN_ITERATIONS
+            for r in runs
+        }
+        follows = {
+            r["seed"]: m >= GOOD_MEAN_REWARD
+            for r in runs
+            if focus is not None and (m := task_mean(r, focus, ref)) is not None
+        }
+        if follows:
+            out[f"{ref}: mean reward >= {GOOD_MEAN_REWARD} in {focus}"] = follows
+    out["runs without a collision"] = {r["seed"]: r["safety"]["collisions"] == 0 for r in runs}
     return out
+
+
+def counts(runs: Sequence[dict[str, Any]], focus: str | None = None) -> dict[str, tuple[int, int]]:
+    """:func:`passes` as (k, n) per measure (what the report shows with its interval)."""
+    return {m: (sum(p.values()), len(p)) for m, p in passes(runs, focus).items()}
 
 
 def compare(
     a: Sequence[dict[str, Any]], b: Sequence[dict[str, Any]], focus: str | None = None
-) -> list[tuple[str, str, str, str]]:
-    """(measure, A, B, B - A) rows of two sweeps' counts (a variant against the shipped
-    mission, on the same or other seeds), the difference with its 95% interval and
-    "differs" where that excludes 0."""
-    ca, cb = counts(a, focus), counts(b, focus)
+) -> list[tuple[str, str, str, str, str]]:
+    """(measure, A, B, B - A, seeds) rows of two sweeps (a variant against the shipped
+    mission): each count, the difference with its 95% interval and "differs" where that
+    excludes 0, and of the seeds both ran, those only B fails and those only A fails
+    (a change that moves failures between seeds shows as both)."""
+    pa, pb = passes(a, focus), passes(b, focus)
     rows = []
-    for measure in dict.fromkeys([*ca, *cb]):
-        a_shown, b_shown = (share(*c[measure], label="") if measure in c else "-" for c in (ca, cb))
-        if measure not in ca or measure not in cb:
-            rows.append((measure, a_shown, b_shown, "-"))
+    for measure in dict.fromkeys([*pa, *pb]):
+        ka, kb = (
+            (sum(p[measure].values()), len(p[measure])) if measure in p else None for p in (pa, pb)
+        )
+        a_shown, b_shown = (share(*k, label="") if k else "-" for k in (ka, kb))
+        if ka is None or kb is None:
+            rows.append((measure, a_shown, b_shown, "-", "-"))
             continue
-        d, lo, hi = difference(*ca[measure], *cb[measure])
+        d, lo, hi = difference(*ka, *kb)
         verdict = "differs" if lo > 0 or hi < 0 else "within noise"
         change = f"{100 * d:+.3g} pp ({100 * lo:+.3g} to {100 * hi:+.3g}): {verdict}"
-        rows.append((measure, a_shown, b_shown, change))
+        both = pa[measure].keys() & pb[measure].keys()
+        broken = sorted(s for s in both if pa[measure][s] and not pb[measure][s])
+        fixed = sorted(s for s in both if pb[measure][s] and not pa[measure][s])
+        moved = f"of {len(both)}: only B fails {_seeds(broken)}, only A {_seeds(fixed)}"
+        if broken or fixed:
+            moved += f"; sign test p = {sign_test(len(broken), len(fixed)):.2g}"
+        rows.append((measure, a_shown, b_shown, change, moved if both else "no seed in both"))
     return rows
+
+
+def sign_test(b: int, c: int) -> float:
+    """The exact two-sided sign (McNemar) test's p-value for ``b`` seeds that fail only one
+    way against ``c`` only the other: how often chance alone splits ``b + c`` so unevenly."""
+    n = b + c
+    tail = sum(math.comb(n, i) for i in range(min(b, c) + 1)) / float(2**n)
+    return min(1.0, 2 * tail)
+
+
+def _seeds(seeds: list[int], most: int = 8) -> str:
+    """'none', '3 (5, 9, 12)', '12 (1, 2, ..., 8, ...)'."""
+    if not seeds:
+        return "none"
+    listed = ", ".join(map(str, seeds[:most])) + (", ..." if len(seeds) > most else "")
+    return f"{len(seeds)} ({listed})"
 
 
 def report(runs: Sequence[dict[str, Any]], focus: str | None = None) -> list[tuple[str, str]]:

@@ -188,3 +188,20 @@ def test_two_sweeps_side_by_side(write_mission: Any, tmp_path: Path) -> None:
     assert "within noise" in text and "differs" not in text  # 2 and 3 runs say little
     code, output = invoke("compare", tmp_path / "a", tmp_path)
     assert code == 2 and "no report.json: not a sweep directory" in output
+
+
+def test_a_signal_waits_until_a_runs_record_is_whole() -> None:
+    """The runs reported and the lines of summaries.jsonl are the same runs: a signal that
+    comes between keeping a run and writing it is held until both are done (once, it made
+    the report count one run more than the file)."""
+    from missionkit.cli import _Interrupt
+
+    interrupt = _Interrupt()
+    kept: list[str] = []
+    with pytest.raises(KeyboardInterrupt), interrupt.held():
+        kept.append("run")
+        interrupt(signal.SIGTERM, None)  # no exception here, mid-record
+        kept.append("line")
+    assert kept == ["run", "line"]
+    with pytest.raises(KeyboardInterrupt):
+        interrupt(signal.SIGINT, None)  # between runs: at once

@@ -21,6 +21,7 @@ from missionkit.sweep import (
     interval,
     report,
     share,
+    sign_test,
     sweep,
     task_mean,
 )
@@ -178,11 +179,24 @@ def test_two_sweeps_compared_count_by_count() -> None:
         "f.x: mean reward >= 0.7 in follow": (198, 200),
         "runs without a collision": (200, 200),
     }
-    rows = {measure: (sa, sb, change) for measure, sa, sb, change in compare(a, b, "follow")}
-    assert rows["missions that succeed"][:2] == (share(200, 200, ""), share(160, 200, ""))
-    assert (
-        rows["missions that succeed"][2].startswith("-20 pp (")
-        and "differs" in rows["missions that succeed"][2]
+    rows = {row[0]: row[1:] for row in compare(a, b, "follow")}
+    missions = rows["missions that succeed"]
+    assert missions[:2] == (share(200, 200, ""), share(160, 200, ""))
+    assert missions[2].startswith("-20 pp (") and missions[2].endswith("differs")
+    assert missions[3] == (
+        "of 200: only B fails 40 (0, 1, 2, 3, 4, 5, 6, 7, ...), only A none; sign test p = 1.8e-12"
     )
-    assert rows["f.x: mean reward >= 0.7 in follow"][2].endswith("within noise")  # 2 of 200
-    assert rows["runs without a collision"][2].endswith("within noise")
+    follows = rows["f.x: mean reward >= 0.7 in follow"]
+    assert follows[2].endswith("within noise")  # 2 of 200
+    assert follows[3] == "of 200: only B fails 2 (0, 100), only A none; sign test p = 0.5"
+    assert rows["runs without a collision"][3] == "of 200: only B fails none, only A none"
+    # on other seeds the counts still compare, the seeds do not
+    other = [{**r, "seed": r["seed"] + 1000} for r in b]
+    assert compare(a, other, "follow")[0][4] == "no seed in both"
+
+
+@pytest.mark.parametrize(
+    ("b", "c", "p"), [(6, 1, 0.125), (1, 6, 0.125), (10, 0, 2 / 1024), (5, 5, 1.0), (0, 0, 1.0)]
+)
+def test_the_sign_test_is_the_binomial_tail(b: int, c: int, p: float) -> None:
+    assert sign_test(b, c) == pytest.approx(p)
