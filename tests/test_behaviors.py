@@ -18,7 +18,7 @@ import yaml
 from pydantic import BaseModel
 
 from missionkit.behaviors import BehaviorLayer, Observation, registry
-from missionkit.behaviors.base import Behavior, derive_seed
+from missionkit.behaviors.base import Behavior, derive_seed, wrap_angle
 from missionkit.behaviors.learned import LearnedBehavior, RewardFunction
 from missionkit.behaviors.preprogrammed import (
     Hover,
@@ -203,6 +203,25 @@ def test_transit_non_holonomic_turns_toward_the_goal() -> None:
         obs(eta=(0.0, 0.0, 0.6, math.pi / 2))
     )
     assert facing_y.action[2] < 0
+
+
+def test_a_reversing_vehicle_steers_its_course_the_short_way() -> None:
+    """Backing up (its course astern, at pi), a goal to port lies to starboard of the
+    course: a yaw to starboard swings the stern toward it. The bearing to the course,
+    -3 pi / 2 unwrapped, is +pi / 2 wrapped (unwrapped, it would turn the wrong way)."""
+    backing = obs(nu=(-0.1, 0.0, 0.0, 0.0))
+    to_port = Transit("go", transit([0.0, -1.0, 0.6]), URIS).step(backing)
+    assert to_port.action[2] == pytest.approx(1.0)
+    assert to_port.action[0] == pytest.approx(0.0, abs=1e-12)  # abeam of the course
+
+
+@pytest.mark.parametrize(
+    ("a", "wrapped"),
+    [(0.0, 0.0), (math.pi, -math.pi), (-math.pi, -math.pi), (3 * math.pi / 2, -math.pi / 2)],
+)
+def test_angles_wrap_to_minus_pi_pi(a: float, wrapped: float) -> None:
+    assert wrap_angle(a) == pytest.approx(wrapped)
+    assert wrap_angle(a + 4 * math.pi) == pytest.approx(wrapped)
 
 
 def test_transit_holonomic_moves_directly() -> None:
@@ -684,6 +703,34 @@ def test_broken_plugin_names_its_entry_point(
     assert registry.behavior_class("sweep") is Sweep  # the good one still works
     with pytest.raises(ValueError, match=r"broken plug-ins:\n.*'ghost = mk_no_such_module"):
         registry.behavior_class("ghost")
+
+
+class StrollSpec(BaseModel):
+    type: Literal["stroll"]
+
+
+class FakeStroll(Sweep):
+    Spec = StrollSpec  # type: ignore[assignment]
+
+
+def test_a_plugin_cannot_take_a_built_in_or_anothers_type(
+    fake_plugins: list[importlib.metadata.EntryPoint], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.setattr(sys.modules["mk_fake_plugin"], "Stroll", FakeStroll, raising=False)
+    fake_plugins.extend(
+        [
+            ep("stroll", "mk_fake_plugin:Stroll"),
+            ep("sweep", "mk_fake_plugin:Sweep"),
+            ep("sweep", "mk_fake_plugin:Sweep"),
+        ]
+    )
+    assert registry.plugin_specs(strict=False) == {"sweep": SweepSpec}  # the first sweep
+    errors = registry.plugin_errors()
+    assert len(errors) == 2
+    assert "'stroll = mk_fake_plugin:Stroll'" in errors[0]
+    assert errors[0].endswith("'stroll' is a built-in behavior type")
+    assert "type 'sweep' is also provided by" in errors[1]
+    assert registry.behavior_class("stroll") is not FakeStroll  # the built-in stays
 
 
 def test_register(fake_plugins: list[importlib.metadata.EntryPoint]) -> None:

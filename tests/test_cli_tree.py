@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 
 from typer.testing import CliRunner
@@ -32,7 +33,16 @@ def test_tree_dot_is_a_digraph_with_dominant_edges() -> None:
     code, out = run("tree", MISSION, "--format", "dot")
     assert code == 0, out
     assert out.lstrip().startswith("digraph") and out.rstrip().endswith("}")
-    assert out.count("dominant") >= 3
+    # each node's higher-priority input dominant, the rest of the chain not
+    edges = re.findall(r'"([^"]+)" -> "([^"]+)" \[label="((?:non-)?dominant)"\]', out)
+    assert edges == [
+        ("hhcn.1", ORDER[0], "dominant"),
+        ("hhcn.1", "hhcn.2", "non-dominant"),
+        ("hhcn.2", ORDER[1], "dominant"),
+        ("hhcn.2", "hhcn.3", "non-dominant"),
+        ("hhcn.3", ORDER[2], "dominant"),
+        ("hhcn.3", ORDER[3], "non-dominant"),
+    ]
 
 
 def test_tree_of_one_task_and_an_unknown_task() -> None:

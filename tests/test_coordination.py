@@ -135,6 +135,16 @@ def test_chain_of_four_equals_hand_computation() -> None:
     assert out == hhcn(FOUR["a"], hhcn(FOUR["b"], hhcn(FOUR["c"], FOUR["d"])))
 
 
+@pytest.mark.parametrize("k", [1, 3])
+def test_the_missions_k_reaches_every_node(k: int) -> None:
+    """The coordinator block's k, not the default 2: the same chain, other outputs."""
+    coord = build_coordinator(models.Coordinator(type="hybrid", k=k), list(FOUR), 2)
+    out = coord.coordinate(FOUR)
+    a, b, c, d = (FOUR[n] for n in "abcd")
+    assert out == hhcn(a, hhcn(b, hhcn(c, d, k=k), k=k), k=k)
+    assert out != hhcn(a, hhcn(b, hhcn(c, d)))  # k = 2 gives another action here
+
+
 def test_tree_shape() -> None:
     tree = compile_tree("hybrid", ["a", "b", "c", "d"], 3)
     assert [n.id for n in tree.nodes] == ["hhcn.1", "hhcn.2", "hhcn.3"]

@@ -15,12 +15,12 @@ from pathlib import Path
 import numpy as np
 import yaml
 
+from missionkit.mission.base import wrap_angle
 from missionkit.mission.models import VehicleStart
 from missionkit.mission.profile import PositioningSpec, VehicleProfile
 from missionkit.profiles import builtin_profile_path
 from missionkit.sim import LowLevelControl, Vehicle
 from missionkit.sim.sensors import Positioning
-from missionkit.sim.vehicle import wrap_angle
 from missionkit.telemetry import RunDirectory, _cell
 
 

@@ -487,6 +487,26 @@ def learned_yaw(tmp_path_factory: pytest.TempPathFactory, make_mission: Any) -> 
     }
 
 
+def test_iterations_to_converge_are_the_papers_measure_on_the_telemetry(
+    learned_yaw: dict[str, Any],
+) -> None:
+    """Rebuilt from telemetry.csv: the first learning sample at which the mean of the last
+    20 rewards reaches 0.8 (REFERENCE §3), counting the rewards of the learning steps."""
+    cols = read_telemetry(learned_yaw["dir"] / "telemetry.csv")
+    rewards = [
+        float(r)
+        for r, mode in zip(cols[f"{YAW}.reward"], cols[f"{YAW}.mode"], strict=True)
+        if r != "" and mode == "learning"
+    ]
+    first = next(
+        i for i in range(20, len(rewards) + 1) if sum(rewards[i - 20 : i]) / 20 >= 0.8 - 1e-12
+    )
+    learning = learned_yaw["result"].summary["learning"][YAW]
+    assert learning["iterations_to_converge"] == first
+    assert learning["learning_iterations"] == len(rewards)
+    assert len(rewards) == first  # the task ended on that convergence, at that step
+
+
 def test_learning_run_converges_and_saves_its_final_weights(learned_yaw: dict[str, Any]) -> None:
     s = learned_yaw["result"].summary
     assert s["outcome"] == "success", s["tasks"]

@@ -25,7 +25,7 @@ from numpy.typing import NDArray
 from pydantic import BaseModel
 
 from missionkit.coordination import Response
-from missionkit.mission.base import Dof
+from missionkit.mission.base import Dof, wrap_angle
 from missionkit.mission.profile import VehicleProfile
 
 __all__ = [
@@ -85,11 +85,6 @@ def to_body(psi: float, wx: float, wy: float) -> tuple[float, float]:
     """A horizontal tank-frame vector in the body frame (rotation by -psi)."""
     c, s = math.cos(psi), math.sin(psi)
     return c * wx + s * wy, -s * wx + c * wy
-
-
-def wrap_angle(a: float) -> float:
-    """``a`` wrapped to [-pi, pi)."""
-    return (a + math.pi) % (2.0 * math.pi) - math.pi
 
 
 def derive_seed(seed: int, *keys: str) -> int:

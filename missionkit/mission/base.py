@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import difflib
+import math
 from collections.abc import Iterable
 from dataclasses import dataclass
 from typing import Annotated, Literal
@@ -26,6 +27,13 @@ Speed = Annotated[float, Field(gt=0, le=10, allow_inf_nan=False)]
 Vec2 = Annotated[list[FiniteFloat], Len(2, 2)]
 Vec3 = Annotated[list[FiniteFloat], Len(3, 3)]
 NAME_PATTERN = r"^[A-Za-z_][A-Za-z0-9_]*$"
+
+
+def wrap_angle(a: float) -> float:
+    """``a`` wrapped to [-pi, pi) (the behaviors' bearings, the vehicle's heading)."""
+    return (a + math.pi) % (2.0 * math.pi) - math.pi
+
+
 Name = Annotated[str, Field(min_length=1, pattern=NAME_PATTERN)]
 
 

@@ -43,9 +43,10 @@ sensors:
     max_range: 5.0          # [assumed] color segmentation in a clear pool
     # [paper] reward 1 "when the target is around the vehicle's relative position x = 2"
     # (000 sec. IV-A), with |f_x| < 0.15 (000 Table I) -> f_x = 0 at 2 m: range_ref 2.0.
-    # [assumed] range_scale 2.5: f_x = -0.8 at the camera, +1 from 4.5 m on (so f_x does
-    # not saturate inside an 8 m pool, where it would hide whether the target nears); the
-    # reward band |f_x| < 0.15 is 1.6-2.4 m and the r = 0 band |f_x| < 0.4 is 1.0-3.0 m.
+    # [assumed] range_scale 2.5: f_x = -0.8 at the camera, +1 from 4.5 m on (the camera
+    # sees to 5 m, so f_x saturates only in the last half metre of what it sees, and shows
+    # whether the target nears over the rest); the reward band |f_x| < 0.15 is 1.6-2.4 m
+    # and the r = 0 band |f_x| < 0.4 is 1.0-3.0 m.
     range_ref: 2.0
     range_scale: 2.5
     pixel_noise: 0.01       # [assumed] ~1% segmentation centroid jitter
@@ -94,10 +95,12 @@ physics:
 
 control:
   # [assumed] PI on each velocity (N per m/s, N m per rad/s) on top of a damping and
-  # net-buoyancy feed-forward, tuned on this model (kp * control_period / mass ~ 0.5).
+  # net-buoyancy feed-forward, tuned on this model (kp * control_period / (m + m_added)
+  # ~ 0.5).
   # Documented settling times (step from rest to the velocity limit, within 5%; checked
   # by tests/test_sim.py::SETTLING_S): x 1.5 s, y 1.5 s, z 1.0 s, yaw 0.6 s (measured
-  # 1.0 / 1.0 / 0.6 / 0.4 s; surge and sway are thrust-limited), overshoot under 1%.
+  # 1.0 / 1.0 / 0.6 / 0.4 s; surge and sway are thrust-limited), overshoot at most 1.1%
+  # (yaw; the test allows 3%).
   # The sampled loops stay stable up to kp 3900 for x, y and z and 103 for yaw with these
   # ki, and the depth gains up to 27 times these (the profile check's bounds,
   # tests/test_sim.py::STABLE_UP_TO).

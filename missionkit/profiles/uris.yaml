@@ -102,7 +102,7 @@ control:
   # model: kp * control_period / (m + m_added) ~ 0.5 keeps the sampled loop well damped.
   # Documented settling times (step from rest to the velocity limit, within 5%; checked
   # by tests/test_sim.py::SETTLING_S): x 1.0 s, z 1.0 s, yaw 0.5 s (measured 0.7 / 0.6 /
-  # 0.3 s), overshoot under 1%. The sampled loops stay stable up to kp 668 for x and z
+  # 0.3 s), overshoot at most 1.2% (yaw; the test allows 3%). The sampled loops stay stable up to kp 668 for x and z
   # and 5.4 for yaw with these ki, and the depth gains up to 27 times these (the profile
   # check's bounds, tests/test_sim.py::STABLE_UP_TO; a copy for another vehicle is
   # checked against its own).

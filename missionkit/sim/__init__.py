@@ -6,6 +6,7 @@ order (sense, decide, control, integrate) stays visible there:
     vehicle.step(control.step(setpoint, nu_meas, eta_meas), control_period, tank, current)
 """
 
+from missionkit.mission.base import wrap_angle
 from missionkit.sim.control import (
     DepthController,
     LowLevelControl,
@@ -14,7 +15,7 @@ from missionkit.sim.control import (
 )
 from missionkit.sim.sensors import Camera, Positioning
 from missionkit.sim.target import TargetMover
-from missionkit.sim.vehicle import DOF_INDEX, SimulationDiverged, StepInfo, Vehicle, wrap_angle
+from missionkit.sim.vehicle import DOF_INDEX, SimulationDiverged, StepInfo, Vehicle
 from missionkit.sim.world import TankGeometry
 
 __all__ = [

@@ -8,8 +8,8 @@ from collections.abc import Sequence
 import numpy as np
 import numpy.typing as npt
 
+from missionkit.mission.base import wrap_angle
 from missionkit.mission.profile import CAMERA_VARIABLES, CameraSpec, PositioningSpec
-from missionkit.sim.vehicle import wrap_angle
 
 FloatArray = npt.NDArray[np.float64]
 

@@ -30,7 +30,7 @@ import numpy as np
 import numpy.typing as npt
 from numba import njit
 
-from missionkit.mission.base import DOFS
+from missionkit.mission.base import DOFS, wrap_angle
 from missionkit.mission.models import VehicleStart
 from missionkit.mission.profile import VehicleProfile
 from missionkit.sim.control import per_dof
@@ -61,11 +61,6 @@ _NO_CONTACT = StepInfo(0, False, None)
 class SimulationDiverged(ArithmeticError):
     """The vehicle's state stopped being finite: its physics are too stiff for their step
     (validation catches the damping's case; this is the guard for the rest)."""
-
-
-def wrap_angle(a: float) -> float:
-    """Angle in [-pi, pi)."""
-    return (a + math.pi) % (2.0 * math.pi) - math.pi
 
 
 #: What :func:`_euler_steps` gets without a tank: no contact test.
