@@ -603,9 +603,8 @@ def compare(
         typer.Option("--focus", metavar="TASK", help="The task whose mean rewards count."),
     ] = None,
 ) -> None:
-    """Two sweeps' counts side by side (a variant against the shipped mission), each
-    difference with its 95% interval ("differs" only where it excludes 0), and of the seeds
-    both ran those that fail in one only (exit 2 if a directory is not a sweep's)."""
+    """Compare two sweeps' counts, each difference with its 95% interval, and the seeds
+    that fail in one only (exit 2 if a directory is not a sweep's)."""
     from rich import box
     from rich.table import Table
 
