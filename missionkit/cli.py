@@ -625,8 +625,7 @@ def _read_sweep(directory: Path) -> tuple[dict[str, Any], list[dict[str, Any]]]:
     """A sweep directory's report and its runs' summaries, or exit 2 saying why not."""
     try:
         report = json.loads((directory / "report.json").read_text(encoding="utf-8"))
-        lines = (directory / "summaries.jsonl").read_text(encoding="utf-8").splitlines()
-        runs = [json.loads(line) for line in lines if line.strip()]
+        runs = _json_lines(directory / "summaries.jsonl")
     except FileNotFoundError as e:
         print_plain(f"{directory}: no {Path(str(e.filename)).name}: not a sweep directory", err)
         raise typer.Exit(EXIT_INVALID) from None
@@ -643,16 +642,27 @@ def _print_events(path: Path) -> None:
     """The run's events as a timeline (a line cut by a crash ends it)."""
     from missionkit.display import events_timeline
 
-    events = []
     try:
-        for line in path.read_text(encoding="utf-8").splitlines():
-            events.append(json.loads(line))
+        events = _json_lines(path)
     except FileNotFoundError:
         print_plain(f"{path}: no events: not a run directory", err)
         raise typer.Exit(EXIT_INVALID) from None
-    except ValueError:
-        pass  # the line being written when the run stopped
+    except (OSError, ValueError) as e:  # unreadable, or not UTF-8
+        print_plain(f"{path}: cannot read: {e}", err)
+        raise typer.Exit(EXIT_INVALID) from None
     out.print(events_timeline(events))
+
+
+def _json_lines(path: Path) -> list[Any]:
+    """A JSON-lines file written as a run or sweep went, up to a line cut short by the
+    crash or signal that stopped it."""
+    values = []
+    for line in path.read_text(encoding="utf-8").splitlines():
+        try:
+            values.append(json.loads(line))
+        except ValueError:
+            break  # the line being written when it stopped
+    return values
 
 
 def _print_summary(summary: dict[str, Any], run_dir: Path) -> None:

@@ -145,8 +145,11 @@ def _converged(runs: Sequence[dict[str, Any]], ref: str) -> list[int]:
     return [i for i in its if i is not None]
 
 
-def _means(runs: Sequence[dict[str, Any]], focus: str, ref: str) -> list[float]:
-    return [m for r in runs if (m := task_mean(r, focus, ref)) is not None]
+def _task_means(runs: Sequence[dict[str, Any]], focus: str | None, ref: str) -> dict[int, float]:
+    """Seed -> the DOF's mean reward in the ``focus`` task, for the runs that reached it."""
+    if focus is None:
+        return {}
+    return {r["seed"]: m for r in runs if (m := task_mean(r, focus, ref)) is not None}
 
 
 def passes(runs: Sequence[dict[str, Any]], focus: str | None = None) -> dict[str, dict[int, bool]]:
@@ -162,11 +165,7 @@ def passes(runs: Sequence[dict[str, Any]], focus: str | None = None) -> dict[str
             and i <= WITHIN_ITERATIONS
             for r in runs
         }
-        follows = {
-            r["seed"]: m >= GOOD_MEAN_REWARD
-            for r in runs
-            if focus is not None and (m := task_mean(r, focus, ref)) is not None
-        }
+        follows = {seed: m >= GOOD_MEAN_REWARD for seed, m in _task_means(runs, focus, ref).items()}
         if follows:
             out[f"{ref}: mean reward >= {GOOD_MEAN_REWARD} in {focus}"] = follows
     out["runs without a collision"] = {r["seed"]: r["safety"]["collisions"] == 0 for r in runs}
@@ -175,7 +174,11 @@ def passes(runs: Sequence[dict[str, Any]], focus: str | None = None) -> dict[str
 
 def counts(runs: Sequence[dict[str, Any]], focus: str | None = None) -> dict[str, tuple[int, int]]:
     """:func:`passes` as (k, n) per measure (what the report shows with its interval)."""
-    return {m: (sum(p.values()), len(p)) for m, p in passes(runs, focus).items()}
+    return {m: _count(p) for m, p in passes(runs, focus).items()}
+
+
+def _count(passed: dict[int, bool]) -> tuple[int, int]:
+    return sum(passed.values()), len(passed)
 
 
 def compare(
@@ -188,9 +191,7 @@ def compare(
     pa, pb = passes(a, focus), passes(b, focus)
     rows = []
     for measure in dict.fromkeys([*pa, *pb]):
-        ka, kb = (
-            (sum(p[measure].values()), len(p[measure])) if measure in p else None for p in (pa, pb)
-        )
+        ka, kb = (_count(p[measure]) if measure in p else None for p in (pa, pb))
         a_shown, b_shown = (share(*k, label="") if k else "-" for k in (ka, kb))
         if ka is None or kb is None:
             rows.append((measure, a_shown, b_shown, "-", "-"))
@@ -251,13 +252,14 @@ def report(runs: Sequence[dict[str, Any]], focus: str | None = None) -> list[tup
                 f"{len(conv)}/{n}, within {WITHIN_ITERATIONS} iterations {within}; {_stats(conv)}",
             )
         )
-        good = c.get(f"{ref}: mean reward >= {GOOD_MEAN_REWARD} in {focus}")
-        if good is not None:
+        means = _task_means(runs, focus, ref)
+        if means:
+            good = share(*c[f"{ref}: mean reward >= {GOOD_MEAN_REWARD} in {focus}"])
+            median = statistics.median(means.values())
             rows.append(
                 (
                     f"{ref}: mean reward in {focus}",
-                    f"median {statistics.median(_means(runs, str(focus), ref)):.2f}, "
-                    f">= {GOOD_MEAN_REWARD} in {share(*good)}",
+                    f"median {median:.2f}, >= {GOOD_MEAN_REWARD} in {good}",
                 )
             )
     walls = [w for r in runs if (w := r["safety"]["min_wall_distance_m"]) is not None]
@@ -308,9 +310,10 @@ def poor(runs: Sequence[dict[str, Any]], focus: str) -> dict[str, list[tuple[int
     """Per learned DOF, the runs (seed, mean reward) in which it earned less than
     :data:`GOOD_MEAN_REWARD` in the ``focus`` task, worst first."""
     out: dict[str, list[tuple[int, float]]] = {}
-    for r in runs:
-        for ref in r["learning"]:
-            m = task_mean(r, focus, ref)
-            if m is not None and m < GOOD_MEAN_REWARD:
-                out.setdefault(ref, []).append((int(r["seed"]), m))
-    return {ref: sorted(seeds, key=lambda p: p[1]) for ref, seeds in out.items()}
+    for ref in _refs(runs):
+        low = [
+            (int(s), m) for s, m in _task_means(runs, focus, ref).items() if m < GOOD_MEAN_REWARD
+        ]
+        if low:
+            out[ref] = sorted(low, key=lambda p: p[1])
+    return out

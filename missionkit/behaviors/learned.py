@@ -41,7 +41,7 @@ from missionkit.behaviors.base import (
 from missionkit.coordination import Response
 from missionkit.mission import models
 from missionkit.mission.models import DofMode
-from missionkit.mission.profile import TARGET_VARIABLES, VehicleProfile
+from missionkit.mission.profile import VehicleProfile
 
 if TYPE_CHECKING:
     from missionkit.learning.sonql import SONQL, SONQLSettings
@@ -189,7 +189,7 @@ class LearnedDof:
         self.state_vars: tuple[str, ...] = tuple(spec.state)
         # A camera frame without the target reads 0 for it (the sensors' convention): no
         # state then, whatever the activation rule says.
-        self._needs_target = bool({*spec.state, *spec.reward.variables()} & TARGET_VARIABLES)
+        self._needs_target = spec.reads_target()
         self.reward_fn = RewardFunction(spec.reward)
         self.settings = learner_settings(spec, seed, period)
         self._learner = SONQL(self.settings)

@@ -47,7 +47,7 @@ from missionkit.mission.models import (
     TransitBehavior,
     WaypointMotion,
 )
-from missionkit.mission.profile import CAMERA_VARIABLES, TARGET_VARIABLES, VehicleProfile
+from missionkit.mission.profile import CAMERA_VARIABLES, VehicleProfile
 
 
 def _g(v: float) -> str:
@@ -301,11 +301,7 @@ class _Checker:
         """A learned DOF reading the camera has a state only while the target is in view;
         an activation rule that holds otherwise leaves it acting with nothing to act on."""
         when = spec.activation.when
-        reads = [
-            d
-            for d, dof in spec.dofs.items()
-            if {*dof.state, *dof.reward.variables()} & TARGET_VARIABLES
-        ]
+        reads = [d for d, dof in spec.dofs.items() if dof.reads_target()]
         if when == "target_seen" or not reads:
             return
         what = (

@@ -24,6 +24,7 @@ from missionkit.mission.base import (
     Vec2,
     Vec3,
 )
+from missionkit.mission.profile import TARGET_VARIABLES
 
 # --------------------------------------------------------------------------- world
 
@@ -253,6 +254,11 @@ class SonqlDof(StrictModel):
     action: ActionSpec = Field(ActionSpec())
     reward: RewardSpec
     sonql: SonqlSpec
+
+    def reads_target(self) -> bool:
+        """Whether its state or reward reads the camera's view of the target: it has a state
+        only in a frame that sees the target."""
+        return bool({*self.state, *self.reward.variables()} & TARGET_VARIABLES)
 
 
 class BehaviorBase(StrictModel):

@@ -281,7 +281,7 @@ class VehicleProfile(StrictModel):
                     Problem(
                         path,
                         f"must divide {names} ({outer:g} s) a whole number of times (got "
-                        f"{inner:g} s: {outer / inner:.4g} times; {outer / max(n, 1):.6g} would "
+                        f"{inner:g} s: {outer / inner:.4g} times; {outer / n:.6g} would "
                         "do)",
                     )
                 )
