@@ -71,11 +71,15 @@ class TaskEnd:
 class ActiveTask:
     """One running task: its configuration and the state its end conditions look at."""
 
-    def __init__(self, task: Task, mission: Mission, start_s: float, attempt: int = 1) -> None:
+    def __init__(
+        self, task: Task, mission: Mission, start_s: float, attempt: int = 1, restarts: int = 0
+    ) -> None:
         self.task = task
         self.start_s = start_s
         #: 1 for the task's first run, 2 for its first retry, ...
         self.attempt = attempt
+        #: how often the mission was restarted before this task began (``on_failure``)
+        self.restarts = restarts
         self.steps = 0
         self.seen_streak = 0
         self.lost_streak = 0
@@ -128,10 +132,12 @@ class ActiveTask:
 
     @property
     def label(self) -> str:
-        """The name, with the attempt once the task is retried."""
-        if self.task.retries == 0:
-            return self.task.name
-        return f"{self.task.name} (attempt {self.attempt} of {self.task.retries + 1})"
+        """The name, with the mission's pass once it restarted and the attempt once the
+        task can be retried."""
+        notes = [f"pass {self.restarts + 1}"] if self.restarts else []
+        if self.task.retries:
+            notes.append(f"attempt {self.attempt} of {self.task.retries + 1}")
+        return f"{self.task.name} ({', '.join(notes)})" if notes else self.task.name
 
     def elapsed(self, t: float) -> float:
         return t - self.start_s

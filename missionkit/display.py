@@ -138,9 +138,9 @@ def summary_table(summary: dict[str, Any]) -> Group:
         (f"{summary['mission']}", "bold"),
         f"  seed {summary['seed']}  ",
         (outcome, _OUTCOME_STYLE.get(outcome, "")),
-        # a success with failed tasks in it: retried, or allowed to fail (on_failure)
+        # a success with failed tasks in it: retried, restarted from, or allowed to fail
         (
-            f"  ({failed} failed, retried or allowed to fail)"
+            f"  ({failed} failed, retried, restarted from or allowed to fail)"
             if failed and outcome == "success"
             else "",
             "dim",
@@ -161,7 +161,11 @@ def summary_table(summary: dict[str, Any]) -> Group:
             Text(t["outcome"], style=_OUTCOME_STYLE.get(t["outcome"], "")),
             f"{t['start_s']:.1f} s",
             f"{t['duration_s']:.1f} s",
-            Text.assemble(t["reason"], ("\n" + means if means else "", "dim")),
+            Text.assemble(
+                t["reason"],
+                f"; restarting from {t['restart_from']}" if "restart_from" in t else "",
+                ("\n" + means if means else "", "dim"),
+            ),
         )
     learn = Table(title="learning", title_justify="left", header_style="bold", box=box.SIMPLE_HEAD)
     learn.add_column("DOF", no_wrap=True)
@@ -174,7 +178,8 @@ def summary_table(summary: dict[str, Any]) -> Group:
         adapted = d["adapting_iterations"]
         learn.add_row(
             ref,
-            "not converged" if conv is None else f"{conv} it.",
+            ("not converged" if conv is None else f"{conv} it.")
+            + (f" (relearned {d['relearned']}x)" if d.get("relearned") else ""),
             f"{d['learning_iterations']} it.",
             f"{adapted} it." if adapted else "-",
             _fmt(d["final_mean_reward"]),
@@ -222,8 +227,12 @@ def events_timeline(events: list[dict[str, Any]]) -> Table:
             text = Text(f"{e['dof']} stopped learning: {e['reason']}", style="red")
         elif kind == "learner_error":
             text = Text(f"{e['dof']}'s learning thread failed: {e['error']}", style="red")
+        elif kind == "restart":
+            times = f"{e['time']} of {e['of']}"
+            text = f"{e['task']} failed: the mission restarts from {e['to']} ({times})"
         elif kind == "relearn":
-            text = f"{e['dof']} starts learning over (attempt {e['attempt']})"
+            why = f"attempt {e['attempt']}" if "attempt" in e else f"restart {e.get('restart')}"
+            text = f"{e['dof']} starts learning over ({why})"
         if text is not None:
             table.add_row(f"{t:.1f} s", text)
     return table

@@ -14,7 +14,7 @@ import itertools
 import math
 import threading
 import time
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass, field
 from datetime import datetime
 from pathlib import Path
@@ -33,7 +33,7 @@ from missionkit.deliberative import (
     active_command,
 )
 from missionkit.mission.loader import LoadedMission
-from missionkit.mission.models import CONVERGENCE_THRESHOLD, CONVERGENCE_WINDOW
+from missionkit.mission.models import CONVERGENCE_THRESHOLD, CONVERGENCE_WINDOW, RestartFrom
 from missionkit.sim.control import LowLevelControl
 from missionkit.sim.sensors import Camera, Positioning
 from missionkit.sim.target import TargetMover
@@ -183,6 +183,8 @@ class MissionRun:
         self.tasks_run: list[ActiveTask] = []  # every task started, the current one last
         self.coordinator: Coordinator | None = None
         self.task_results: list[dict[str, Any]] = []
+        self.restarts = 0  # times a failed task sent the mission back (its on_failure)
+        self._restarts: dict[int, int] = {}  # task index -> how often it did
         self.dir: RunDirectory | None = None
         # Telemetry columns, laid out once (a row is built every step): every response
         # there is, the behaviors', every coordination node's (ids count from the root: a
@@ -331,7 +333,7 @@ class MissionRun:
     # ------------------------------------------------------------------ tasks
 
     def _start_task(self, index: int, attempt: int) -> ActiveTask:
-        task = ActiveTask(self.mission.tasks[index], self.mission, self.t, attempt)
+        task = ActiveTask(self.mission.tasks[index], self.mission, self.t, attempt, self.restarts)
         self.task = task
         self.tasks_run.append(task)
         self.coordinator = build_coordinator(
@@ -381,18 +383,47 @@ class MissionRun:
             **seen,
         )
 
-    def _relearn(self, refs: Sequence[str], attempt: int) -> None:
-        """Before a retry of a task that says ``relearn``: the DOFs it learns start over,
-        each from weights seeded by the run's seed, its name and the attempt (the same run
-        again gives the same weights)."""
+    def _relearn(self, refs: Iterable[str], tag: str, **why: int) -> None:
+        """The DOFs ``refs`` start over (a retry of a task that says ``relearn``, or a
+        restart), each from weights seeded by the run's seed, its name and ``tag`` (the same
+        run again gives the same weights); ``why`` goes into each one's event."""
         for ref in refs:
-            self.layer.unit(ref).relearn(derive_seed(self.seed, ref, f"attempt {attempt}"))
+            self.layer.unit(ref).relearn(derive_seed(self.seed, ref, tag))
             rec = self.records[ref]
             # what it learned and converged to so far was another learner's
             rec.learning = RewardWindow(rec.learning.window)
             rec.iterations, rec.converged_at = 0, None
             rec.relearned += 1
-            self._event("relearn", dof=ref, attempt=attempt)
+            self._event("relearn", dof=ref, **why)
+
+    def _restart(self, index: int, end: TaskEnd) -> int | None:
+        """Where the mission goes on after ``tasks[index]`` failed on every attempt, when
+        its ``on_failure`` restarts from an earlier task and may still: that task's index,
+        the DOFs of the tasks from there to here that say ``relearn`` started over. None
+        otherwise."""
+        spec = self.mission.tasks[index]
+        back = spec.on_failure
+        if (
+            end.outcome != "failure"
+            or not isinstance(back, RestartFrom)
+            or self._restarts.get(index, 0) >= back.times
+        ):
+            return None
+        self._restarts[index] = self._restarts.get(index, 0) + 1
+        self.restarts += 1
+        to = next(i for i, t in enumerate(self.mission.tasks) if t.name == back.restart_from)
+        self.task_results[-1]["restart_from"] = back.restart_from
+        self._event(
+            "restart",
+            task=spec.name,
+            to=back.restart_from,
+            time=self._restarts[index],
+            of=back.times,
+        )
+        again = self.mission.tasks[to : index + 1]
+        learned = dict.fromkeys(ref for t in again if t.relearn for ref in t.learn)
+        self._relearn(learned, f"restart {self.restarts}", restart=self.restarts)
+        return to
 
     def _event(self, kind: str, **fields: Any) -> None:
         if self.dir is not None:
@@ -448,10 +479,14 @@ class MissionRun:
         self.wall_start = time.perf_counter()
         outcome = "success"
         try:
-            for index, spec in enumerate(self.mission.tasks):
+            index = 0
+            while index < len(self.mission.tasks):
+                spec = self.mission.tasks[index]
                 for attempt in itertools.count(1):
                     if attempt > 1 and spec.relearn:
-                        self._relearn(spec.learn, attempt)
+                        # a pass after a restart draws other weights than the first's retry
+                        again = f"restart {self.restarts} " if self.restarts else ""
+                        self._relearn(spec.learn, f"{again}attempt {attempt}", attempt=attempt)
                     task = self._start_task(index, attempt)
                     end = self._run_task(task, on_step)
                     self._end_task(task, end)
@@ -459,9 +494,14 @@ class MissionRun:
                         on_step(self)  # the display sees how the task ended
                     if not task.retry(end):
                         break
-                if task.stops_mission(end):
+                back = self._restart(index, end)
+                if back is not None:
+                    index = back
+                elif task.stops_mission(end):
                     outcome = end.outcome
                     break
+                else:
+                    index += 1
         except BaseException as e:  # a crashed run must not leave a "success" summary
             outcome = "interrupted" if isinstance(e, KeyboardInterrupt) else "failure"
             self._end_open_task(e)
@@ -580,6 +620,7 @@ class MissionRun:
             "behavior_period_s": self.period,
             "weights": None if self.options.weights is None else str(self.options.weights),
             "tasks": self.task_results,
+            "restarts": self.restarts,
             "learning": learning,
             "safety": {
                 "min_wall_distance_m": round(self.min_wall, 6) if self.steps else None,

@@ -91,11 +91,16 @@ tasks:
   - name: learn_yaw              # 000 §IV-B: yaw learned in 200 iterations (60 s)
     learn: [target_following.yaw]
     idle: [target_following.x]   # X has not been learned yet: it stays still
+    events:                      # the target holds still (as it starts): said, so that a
+      - at: 0.0                  # restart (below) teaches yaw on a still target again
+        target_motion: {type: static}
     # Learning goes on until the mean of the last 40 rewards reaches 0.8, twice the papers'
     # 20-reward window, so that a lucky run of rewards does not end it; the summary still
     # reports the iteration at which the 20-reward mean first reached 0.8 (REFERENCE §3).
     until: [{converged: {dof: target_following.yaw, window: 40}}]
     timeout: 150                 # 500 iterations at 0.3 s
+    relearn: true                # a retry or a restart teaches yaw anew, from fresh weights
+    retries: 1                   # (no first pass of seeds 0-5119 needed it)
   - name: learn_x                # 000 §IV-B: X learned in 350 iterations (105 s)
     learn: [target_following.x]
     events:                      # 001 §4.2: the target was moved by hand; here it comes and
@@ -113,6 +118,12 @@ tasks:
     # 4000 iterations (assumption, as ODIN's 1200 s): with 400 s, 3 of seeds 0-3071 timed out
     # here, and 1 of them (2925) learns given longer; the papers' 350 iterations are measured
     timeout: 1200
+    # assumption (the papers' operator would): an X that cannot learn in 1200 s learns
+    # with a yaw that loses the moving target (taught on a still one: 712, 2411, 3967, 4392,
+    # 4782 of seeds 0-5119, the target out of view most of the time); yaw and X are taught
+    # again, from fresh weights (relearn), and the mission goes on (all five then succeed)
+    relearn: true
+    on_failure: {restart_from: learn_yaw}
   - name: teleoperation_push     # 002 §4.2: "the behavior was tested applying with the
     events:                      # teleoperation behavior, an action that moved the vehicle
       - teleoperate:             # away from the target"
@@ -123,6 +134,7 @@ tasks:
   - name: recover                # 000 §IV-B: "It can be seen ... how the target is recovered"
     until: [{target_seen: 10}]
     timeout: 60
+    on_failure: {restart_from: learn_yaw}   # as learn_x's: 4717's yaw loses the target
   - name: follow_circle          # 001 §4.2 / Fig. 13: the target moved around the tank
     adapt:                       # 001 §3: the learning thread goes on while the behavior
       - target_following.yaw     # works; here from its greedy actions (no exploration),

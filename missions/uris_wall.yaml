@@ -81,11 +81,16 @@ tasks:
   - name: learn_yaw              # 000 §IV-B: yaw learned in 200 iterations (60 s)
     learn: [target_following.yaw]
     idle: [target_following.x]   # X has not been learned yet: it stays still
+    events:                      # the target holds still, also after a restart (below)
+      - at: 0.0
+        target_motion: {type: static}
     # Learning goes on until the mean of the last 40 rewards reaches 0.8, twice the papers'
     # 20-reward window, so that a lucky run of rewards does not end it; the summary still
     # reports the iteration at which the 20-reward mean first reached 0.8 (REFERENCE §3).
     until: [{converged: {dof: target_following.yaw, window: 40}}]
     timeout: 150                 # 500 iterations at 0.3 s
+    relearn: true                # as in uris_follow.yaml: a retry or a restart starts over
+    retries: 1
   - name: learn_x                # 000 §IV-B: X learned in 350 iterations (105 s)
     learn: [target_following.x]
     events:                      # 001 §4.2: the target was moved by hand; here it comes and
@@ -98,6 +103,8 @@ tasks:
     # unassisted: ends only at a step where the repulsion is off (as in uris_follow.yaml)
     until: [{converged: {dof: target_following.x, window: 40, unassisted: true}}]
     timeout: 1200                # as in uris_follow.yaml
+    relearn: true                # as in uris_follow.yaml: yaw and X taught again when X
+    on_failure: {restart_from: learn_yaw}   # cannot learn (712, 2411, 3967 of 0-4095)
   - name: target_close           # Fig. 20: "the target was placed close to the vehicle so
     events:                      # that the vehicle went backward until the wall was found"
       - at: 0.0                  # assumption: brought to 0.5 m from the vehicle at 10 cm/s

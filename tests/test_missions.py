@@ -44,6 +44,30 @@ def test_uris_follow_learns_follows_and_recovers(seed: int) -> None:
     assert s["safety"]["min_wall_distance_m"] > 0.05
 
 
+@pytest.mark.parametrize(
+    ("mission", "task"), [("uris_follow", 1), ("uris_follow", 3), ("uris_wall", 1)]
+)
+def test_a_uris_learning_failure_teaches_yaw_and_x_again(mission: str, task: int) -> None:
+    """The shipped missions' answer to a yaw that cannot hold the moving target: learn_x
+    (or the recovery) failing sends the mission back to learn_yaw, yaw and X from fresh
+    weights, once; the task given no time to succeed fails again, and the mission stops."""
+    # an end the vehicle cannot reach in 3 s (within 1 cm of the wall): the task times out
+    never = [f"tasks.{task}.until=[{{wall_distance_below: 0.01}}]", f"tasks.{task}.timeout=3"]
+    s = run_seed(str(MISSIONS / f"{mission}.yaml"), 0, never)
+    names = [t["name"] for t in s["tasks"]]
+    failing = names[task]
+    assert s["outcome"] == "failure" and s["restarts"] == 1
+    assert names == 2 * names[: task + 1]
+    assert [t["outcome"] for t in s["tasks"]].count("failure") == 2
+    assert s["tasks"][task]["restart_from"] == "learn_yaw"
+    assert "restart_from" not in s["tasks"][-1] and s["tasks"][-1]["name"] == failing
+    for ref in ("target_following.yaw", "target_following.x"):
+        assert s["learning"][ref]["relearned"] == 1, ref
+    # the second learn_yaw learns on the still target, as the first
+    second = s["tasks"][task + 1]
+    assert second["name"] == "learn_yaw" and second["outcome"] == "success"
+
+
 def test_uris_wall_repulsion_stops_the_backing_vehicle(tmp_path: Path) -> None:
     """Fig. 20 of the 000 paper: following asks for full reverse, repulsion for forward,
     the coordinated surge is about zero and the vehicle stops short of the wall."""

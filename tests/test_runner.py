@@ -188,7 +188,10 @@ def test_a_failed_task_is_retried_from_its_start(write_mission: Any, tmp_path: P
     rows = [line.split()[:3] for line in text.splitlines()]
     assert ["find", "failure", "0.0"] in rows and ["find", "#2", "failure"] in rows
     failed = len(finds) - 1
-    assert f"success  ({failed} failed, retried or allowed to fail)" in text.splitlines()[0]
+    assert (
+        f"success  ({failed} failed, retried, restarted from or allowed to fail)"
+        in text.splitlines()[0]
+    )
 
 
 def test_a_retry_that_relearns_starts_the_learning_dofs_over(
@@ -231,7 +234,7 @@ def test_a_dof_started_over_converges_anew(write_mission: Any) -> None:
     run = MissionRun(load_mission(write_mission(LEARN_YAW)), RunOptions())
     rec = run.records[YAW]
     rec.iterations, rec.converged_at = 80, 24  # as after an attempt that converged
-    run._relearn([YAW], attempt=2)
+    run._relearn([YAW], "attempt 2", attempt=2)
     assert (rec.iterations, rec.converged_at, rec.relearned) == (0, None, 1)
     assert run.summary("success")["learning"][YAW]["iterations_to_converge"] is None
 
@@ -266,6 +269,92 @@ def test_a_task_failing_every_attempt_stops_the_mission_unless_it_may_fail(
     names = [(t["name"], t["attempt"], t["outcome"]) for t in result.summary["tasks"]]
     failed = [("find", 1, "failure"), ("find", 2, "failure")]
     assert names == (failed if on_failure == "stop" else [*failed, ("hold", 1, "success")])
+
+
+def test_a_failed_task_restarts_the_mission_from_an_earlier_one(
+    write_mission: Any, tmp_path: Path
+) -> None:
+    """``on_failure: {restart_from}`` runs the tasks from there again, the DOFs of those
+    that say ``relearn`` from fresh weights, ``times`` times; then the failure stops it."""
+    learn = {**LEARN_YAW[0], "until": [{"steps": 8}], "timeout": 30, "relearn": True}
+    hold = {"name": "hold", "until": [{"steps": 3}]}
+    # the vehicle holds still facing the static target, never lost: this can only time out
+    fail = {
+        "name": "wait_lost",
+        "behaviors": ["teleoperation"],
+        "until": [{"target_lost": 2}],
+        "timeout": 0.9,
+        "on_failure": {"restart_from": "learn_yaw", "times": 2},
+    }
+    path = write_mission([learn, hold, fail, {"name": "never", "until": [{"steps": 1}]}])
+    databases: list[tuple[str, int]] = []
+
+    def on_step(r: MissionRun) -> None:
+        if r.task is not None:
+            databases.append((r.task.name, len(r.layer.unit(YAW).learner.database)))
+
+    out = tmp_path / "run"
+    labels: set[str] = set()
+    result = MissionRun(load_mission(path), RunOptions(out=out)).run(
+        on_step=lambda r: (on_step(r), labels.add(r.status().task))
+    )
+    assert result.outcome == "failure" and result.exit_code == 1
+    # what a person sees while it runs: which pass of the mission this is
+    assert {"learn_yaw", "wait_lost", "learn_yaw (pass 2)", "wait_lost (pass 3)"} <= labels
+    tasks = result.summary["tasks"]
+    assert [(t["name"], t["attempt"], t["outcome"]) for t in tasks] == 3 * [
+        ("learn_yaw", 1, "success"),
+        ("hold", 1, "success"),
+        ("wait_lost", 1, "failure"),
+    ]
+    assert [t.get("restart_from") for t in tasks[2::3]] == ["learn_yaw", "learn_yaw", None]
+    assert result.summary["restarts"] == 2
+    assert result.summary["learning"][YAW]["relearned"] == 2
+    assert all(b["start_s"] == a["end_s"] for a, b in itertools.pairwise(tasks))
+    # each pass's learn_yaw starts from an empty database: the samples are the new learner's
+    firsts = [
+        n
+        for (name, n), prev in zip(databases[1:], databases, strict=False)
+        if name == "learn_yaw" and prev[0] != "learn_yaw"
+    ]
+    assert len(firsts) == 2 and all(n <= 1 for n in firsts)
+    assert databases[0][1] <= 1
+    events = [json.loads(x) for x in (out / "events.jsonl").read_text().splitlines()]
+    restarts = [(e["task"], e["to"], e["time"], e["of"]) for e in events if e["event"] == "restart"]
+    assert restarts == [("wait_lost", "learn_yaw", 1, 2), ("wait_lost", "learn_yaw", 2, 2)]
+    assert [(e["dof"], e["restart"]) for e in events if e["event"] == "relearn"] == [
+        (YAW, 1),
+        (YAW, 2),
+    ]
+    # the same run again is the same run (the fresh weights seeded as the run is)
+    again = MissionRun(load_mission(path), RunOptions()).run()
+    assert without_wall_times(again.summary) == without_wall_times(result.summary)
+    console = Console(record=True, width=160)
+    console.print(summary_table(result.summary))
+    text = console.export_text()
+    assert text.count("timeout after 0.9 s; restarting from learn_yaw") == 2
+    assert "(relearned 2x)" in text
+
+
+def test_a_restart_can_lead_to_success(write_mission: Any) -> None:
+    """Each pass starts where the last ended: a spin that did not find the target in one
+    pass goes on in the next, and the mission succeeds, counting none of the failures."""
+    path = _find_then_hold(write_mission, retries=0, on_failure="stop")
+    doc = yaml.safe_load(path.read_text())
+    doc["tasks"].insert(0, {"name": "pause", "until": [{"steps": 1}]})
+    doc["tasks"][1]["on_failure"] = {"restart_from": "pause", "times": 20}
+    path.write_text(yaml.safe_dump(doc))
+    result = run_mission(load_mission(path))
+    assert result.outcome == "success"
+    names = [(t["name"], t["outcome"]) for t in result.summary["tasks"]]
+    passes = result.summary["restarts"]
+    assert passes >= 1
+    assert names == passes * [("pause", "success"), ("find", "failure")] + [
+        ("pause", "success"),
+        ("find", "success"),
+        ("hold", "success"),
+    ]
+    assert result.summary["learning"][YAW]["relearned"] == 0  # no task said relearn
 
 
 def test_an_aborted_task_is_not_retried(write_mission: Any) -> None:

@@ -200,3 +200,17 @@ def test_two_sweeps_compared_count_by_count() -> None:
 )
 def test_the_sign_test_is_the_binomial_tail(b: int, c: int, p: float) -> None:
     assert sign_test(b, c) == pytest.approx(p)
+
+
+def test_the_report_names_the_runs_a_failure_restarted() -> None:
+    """Their learning was done again: a reader of the counts is told which they are."""
+    runs = [_summary(s, True, 100, 0.9) for s in range(6)]
+    for s in (1, 4):
+        runs[s]["restarts"] = 1
+        runs[s]["tasks"].insert(0, {"name": "learn", "outcome": "failure", "restart_from": "a"})
+    rows = dict(report(runs, "follow"))
+    assert rows["runs restarted from an earlier task (on_failure)"] == "2 (1, 4)"
+    assert rows["tasks that did not succeed"] == "learn (failure): 2"
+    assert "runs restarted from an earlier task (on_failure)" not in dict(
+        report(runs[:1], "follow")
+    )

@@ -33,6 +33,7 @@ from missionkit.mission.models import (
     NavigationBehavior,
     RecoveryBehavior,
     RepulsionBehavior,
+    RestartFrom,
     SonqlBehavior,
     SonqlDof,
     StepsCond,
@@ -168,6 +169,7 @@ class _Checker:
                 )
             names.setdefault(task.name, i)
             self.task(("tasks", i), task)
+            self.restart(i, task)
         for j, command in enumerate(self.m.world.teleoperation):
             self.teleop(("world", "teleoperation", j), command)
         self.world()
@@ -424,21 +426,53 @@ class _Checker:
 
     def failure_handling(self, path: Path, task: Task) -> None:
         """What a task says to do when it fails: only a timeout fails a task, only a retry
-        relearns, and only the DOFs it learns."""
+        or a restart through the task relearns, and only the DOFs it learns."""
         if task.timeout is None:
             for key in ("retries", "on_failure", "relearn"):
+                if key == "relearn" and self.restarted(path):
+                    continue
                 if key in task.model_fields_set:
                     self.warn(
                         (*path, key),
                         f"task '{task.name}' has no timeout, so it never fails: "
                         f"'{key}' never applies",
                     )
-        elif task.relearn and not task.retries:
+        elif task.relearn and not task.retries and not self.restarted(path):
             self.warn(
-                (*path, "relearn"), "the task is never retried (no 'retries'): it never applies"
+                (*path, "relearn"),
+                "the task never runs again (no 'retries', and no 'on_failure' restarts "
+                "from it or a task before it): it never applies",
             )
         elif task.relearn and not task.learn:
             self.warn((*path, "relearn"), "the task learns no DOF ('learn'): nothing to relearn")
+
+    def restarted(self, path: Path) -> bool:
+        """Whether a failure may run the task at ``path`` again by a restart: its own or a
+        later task's ``on_failure`` restarts from it or from a task before it."""
+        index = cast(int, path[-1])
+        names = [t.name for t in self.m.tasks]
+        return any(
+            isinstance(t.on_failure, RestartFrom)
+            and t.timeout is not None
+            and t.on_failure.restart_from in names[: index + 1]
+            for t in self.m.tasks[index:]
+        )
+
+    def restart(self, i: int, task: Task) -> None:
+        """``on_failure: {restart_from: ...}`` goes back to this task (``tasks.i``) or an
+        earlier one."""
+        if not isinstance(task.on_failure, RestartFrom):
+            return
+        name = task.on_failure.restart_from
+        names = [t.name for t in self.m.tasks]
+        if name in names[: i + 1]:
+            return
+        self.add(
+            ("tasks", i, "on_failure", "restart_from"),
+            f"'{name}' comes after this task: restart_from goes back to this task or an earlier one"
+            if name in names
+            else f"no task '{name}'{did_you_mean(name, names[: i + 1])}",
+        )
 
     def condition(self, at: Path, task: Task, cond: BaseModel, listed_in: dict[str, str]) -> None:
         """One end condition: what it names exists and runs in the task, and can hold.

@@ -574,6 +574,37 @@ Event = Annotated[
 ]
 
 
+class RestartFrom(StrictModel):
+    """``on_failure`` going back: the mission runs on again from an earlier task (or this
+    one), the DOFs of those tasks that say ``relearn`` starting over, as an operator starts
+    a learning session again when a later step shows that what was learned does not hold."""
+
+    restart_from: Name = Field(description="The task to go back to: this one or an earlier one.")
+    times: int = Field(
+        1,
+        ge=1,
+        le=100,
+        description="How often this task may send the mission back; a failure after that "
+        "stops the mission.",
+    )
+
+
+def _on_failure_kind(v: Any) -> str | None:
+    if isinstance(v, dict | RestartFrom):
+        return "restart"
+    return "mode" if isinstance(v, str) else None
+
+
+OnFailure = Annotated[
+    Annotated[Literal["stop", "continue"], Tag("mode")] | Annotated[RestartFrom, Tag("restart")],
+    Discriminator(
+        _on_failure_kind,
+        custom_error_type="on_failure",
+        custom_error_message="must be 'stop', 'continue' or {restart_from: TASK}",
+    ),
+]
+
+
 class Task(StrictModel):
     """One phase of the deliberative sequence."""
 
@@ -611,14 +642,18 @@ class Task(StrictModel):
     )
     relearn: bool = Field(
         False,
-        description="Each retry starts the DOFs this task learns again from fresh weights and "
-        "an empty database, as an operator restarts a learner stuck in a bad policy.",
+        description="Each time the task runs again (a retry, or a restart that goes back to "
+        "it or over it) the DOFs it learns start from fresh weights and an empty database, as "
+        "an operator restarts a learner stuck in a bad policy.",
     )
-    on_failure: Literal["stop", "continue"] = Field(
+    on_failure: OnFailure = Field(
         "stop",
         description="When the task has failed on every attempt: 'stop' ends the mission as "
         "failed; 'continue' records the failure and goes on with the next task, and the "
-        "mission's outcome does not count it (a task that may fail).",
+        "mission's outcome does not count it (a task that may fail); {restart_from: TASK} "
+        "goes back to that task (this one or an earlier one) and runs the mission on from "
+        "there, up to 'times' times (the tasks it goes back over that say 'relearn' learn "
+        "from fresh weights).",
     )
 
     def dof_mode(self, ref: str) -> DofMode:

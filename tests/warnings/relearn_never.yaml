@@ -1,5 +1,5 @@
-# relearn applies to a retry of a task that learns: not without retries, not without learn
-# warn: 27:14: tasks.0.relearn: the task is never retried (no 'retries'): it never applies
+# relearn applies when a task that learns runs again (a retry or a restart): not without either, not without learn
+# warn: 27:14: tasks.0.relearn: the task never runs again (no 'retries', and no 'on_failure' restarts from it or a task before it): it never applies
 # warn: 33:14: tasks.1.relearn: the task learns no DOF ('learn'): nothing to relearn
 name: relearn_never
 vehicle: uris
