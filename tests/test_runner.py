@@ -336,6 +336,26 @@ def test_a_failed_task_restarts_the_mission_from_an_earlier_one(
     assert "(relearned 2x)" in text
 
 
+def test_each_learner_a_restart_and_its_retries_start_is_a_new_one(
+    write_mission: Any, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """A retry after a restart draws other fresh weights than the first pass's retry."""
+    learn = {**LEARN_YAW[0], "until": [{"target_lost": 2}], "timeout": 0.9}
+    learn |= {"retries": 1, "relearn": True, "behaviors": ["teleoperation", "target_following"]}
+    learn["on_failure"] = {"restart_from": "learn_yaw"}
+    run = MissionRun(load_mission(write_mission([learn])), RunOptions())
+    seeds: list[int] = []
+    unit = run.layer.unit(YAW)
+    first, relearn = unit.seed, unit.relearn
+    monkeypatch.setattr(unit, "relearn", lambda seed: (seeds.append(seed), relearn(seed)))
+    result = run.run()
+    assert [(t["attempt"], t["outcome"]) for t in result.summary["tasks"]] == 2 * [
+        (1, "failure"),
+        (2, "failure"),
+    ]
+    assert len(seeds) == 3 and len({*seeds, first}) == 4  # retry, restart, its retry
+
+
 def test_a_restart_can_lead_to_success(write_mission: Any) -> None:
     """Each pass starts where the last ended: a spin that did not find the target in one
     pass goes on in the next, and the mission succeeds, counting none of the failures."""
