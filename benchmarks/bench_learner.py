@@ -37,9 +37,9 @@ def per_call_us(fn: Callable[[], object], number: int, repeat: int = 7) -> tuple
     return min(times), statistics.median(times)
 
 
-def make_agent() -> SONQL:
+def make_agent(update: str = "batch") -> SONQL:
     """Default settings, a full database of 50 samples (density 0 so none replace)."""
-    agent = SONQL.from_settings(density=0.0, seed=0)
+    agent = SONQL.from_settings(density=0.0, seed=0, update=update)
     rng = np.random.default_rng(0)
     for _ in range(50):
         agent.observe(
@@ -140,6 +140,13 @@ def main() -> None:
         ("learn(1)  [one sweep, 50 samples]", per_call_us(lambda: agent.learn(1), int(1000 * k))),
         (f"learn()  [{steps} sweeps, one step]", per_call_us(lambda: agent.learn(), int(100 * k))),
     ]
+    papers = make_agent("per_sample")
+    rows.append(
+        (
+            "learn(1)  [update: per_sample, 50 steps of one sample]",
+            per_call_us(lambda: papers.learn(1), int(1000 * k)),
+        )
+    )
     agent = make_agent()  # observe() above replaced samples; restore a full database
     alt = numpy_alternative(agent)
     rows += [

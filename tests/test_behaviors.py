@@ -520,6 +520,12 @@ def test_sweeps_per_step_follow_the_behavior_period_unless_set() -> None:
     assert (uris.sweeps_per_step, odin.sweeps_per_step) == (10, 27)
     own = models.SonqlBehavior(type="sonql", dofs={"x": dof_spec(sweeps_per_step=4)})
     assert LearnedBehavior("follow", own, ODIN).unit("x").learner.settings.sweeps_per_step == 4
+    # per-sample updates: one sweep a step, whatever the period (every sample once)
+    papers = models.SonqlBehavior(type="sonql", dofs={"x": dof_spec(update="per_sample")})
+    for profile in (URIS, ODIN):
+        got = LearnedBehavior("follow", papers, profile).unit("x").learner.settings
+        assert (got.update, got.sweeps_per_step) == ("per_sample", 1)
+    assert uris.update == "batch"
 
 
 def test_learner_swap_and_checkpoint(tmp_path: Path) -> None:

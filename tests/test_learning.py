@@ -267,15 +267,16 @@ def test_act_rejects_bad_state() -> None:
 
 # ---------------------------------------------------------------------------- learning
 def autograd_sweep(agent: SONQL) -> dict[str, torch.Tensor]:
-    """One sweep as the reference implementation: autograd + plain SGD on 0.5*MSE."""
+    """One sweep as the reference implementation: autograd + plain SGD on 0.5*MSE, over the
+    whole database (``batch``) or one sample at a time, in order (``per_sample``)."""
     st_ = agent.settings
-    params = {k: v.clone().requires_grad_(True) for k, v in agent.state_dict().items()}
+    params = {k: v.clone() for k, v in agent.state_dict().items()}
     names = [f"hidden.{i}" for i in range(len(st_.hidden))] + ["output"]
 
-    def net(x: torch.Tensor) -> torch.Tensor:
+    def net(x: torch.Tensor, p: dict[str, torch.Tensor]) -> torch.Tensor:
         for name in names[:-1]:
-            x = torch.tanh(x @ params[f"{name}.weight"].T + params[f"{name}.bias"])
-        return (x @ params["output.weight"].T + params["output.bias"]).view(-1)
+            x = torch.tanh(x @ p[f"{name}.weight"].T + p[f"{name}.bias"])
+        return (x @ p["output.weight"].T + p["output.bias"]).view(-1)
 
     db = agent.database
     s = torch.from_numpy(db.states.copy())
@@ -283,23 +284,36 @@ def autograd_sweep(agent: SONQL) -> dict[str, torch.Tensor]:
     r = torch.from_numpy(db.rewards.copy())
     s2 = torch.from_numpy(db.next_states.copy())
     grid = torch.from_numpy(agent.actions.copy())
-    n, res = len(db), len(grid)
-    with torch.no_grad():
-        xn = torch.cat([s2.repeat_interleave(res, 0), grid.repeat(n)[:, None]], 1)
-        target = r + st_.gamma * net(xn).view(n, res).max(1).values
-    loss = 0.5 * ((net(torch.cat([s, a[:, None]], 1)) - target) ** 2).mean()
-    loss.backward()
-    return {k: (p - st_.alpha * p.grad).detach() for k, p in params.items()}  # type: ignore[operator]
+    res = len(grid)
+
+    def step(p: dict[str, torch.Tensor], rows: slice) -> dict[str, torch.Tensor]:
+        p = {k: v.detach().clone().requires_grad_(True) for k, v in p.items()}
+        n = len(r[rows])
+        with torch.no_grad():
+            xn = torch.cat([s2[rows].repeat_interleave(res, 0), grid.repeat(n)[:, None]], 1)
+            target = r[rows] + st_.gamma * net(xn, p).view(n, res).max(1).values
+        loss = 0.5 * ((net(torch.cat([s[rows], a[rows, None]], 1), p) - target) ** 2).mean()
+        loss.backward()
+        return {k: (v - st_.alpha * v.grad).detach() for k, v in p.items()}  # type: ignore[operator]
+
+    if st_.update == "batch":
+        return step(params, slice(None))
+    for i in range(len(db)):
+        params = step(params, slice(i, i + 1))
+    return params
 
 
+@pytest.mark.parametrize("update", ["batch", "per_sample"])
 @pytest.mark.parametrize(
     ("hidden", "state_dim", "size"), [([6], 2, 50), ([6], 2, 7), ([4, 3], 3, 20), ([1], 1, 50)]
 )
-def test_sweep_matches_autograd_reference(hidden: list[int], state_dim: int, size: int) -> None:
+def test_sweep_matches_autograd_reference(
+    hidden: list[int], state_dim: int, size: int, update: str
+) -> None:
     """Every sweep of a learner acting and observing, several on one database, against
     autograd; the greedy action is one of highest Q under the reference network."""
     agent = SONQL.from_settings(
-        hidden=hidden, state_dim=state_dim, database_size=size, density=0.05, seed=4
+        hidden=hidden, state_dim=state_dim, database_size=size, density=0.05, seed=4, update=update
     )
     rng = np.random.default_rng(2)
     s = rng.uniform(-1, 1, state_dim)
@@ -504,7 +518,7 @@ def test_divergence_guard_restores_last_good_weights(monkeypatch: pytest.MonkeyP
         w[:] = math.nan  # a sweep gone wrong: NaN weights and loss
         return math.nan, q_peak, math.nan
 
-    monkeypatch.setattr(sonql, "sweep", poisoned)
+    monkeypatch.setitem(sonql.UPDATES, "batch", poisoned)
     assert agent.learn(3) == 0
     assert agent.diverged and agent.sweeps == sweeps
     for k, v in agent.state_dict().items():

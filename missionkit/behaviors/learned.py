@@ -142,9 +142,12 @@ class RewardFunction:
 
 
 def sweeps_per_step(spec: models.SonqlDof, period: float) -> int:
-    """The DOF's own ``sweeps_per_step``, else :data:`SWEEPS_PER_SECOND` over ``period``."""
+    """The DOF's own ``sweeps_per_step``, else :data:`SWEEPS_PER_SECOND` over ``period``
+    (one with per-sample updates: each is as many steps as the database has samples)."""
     if spec.sonql.sweeps_per_step is not None:
         return spec.sonql.sweeps_per_step
+    if spec.sonql.update == "per_sample":
+        return 1
     return max(1, round(SWEEPS_PER_SECOND * period))
 
 
@@ -166,6 +169,7 @@ def learner_settings(spec: models.SonqlDof, seed: int, period: float) -> SONQLSe
         density=s.database.density,
         seed=seed,
         sweeps_per_step=sweeps_per_step(spec, period),
+        update=s.update,
     )
 
 

@@ -39,7 +39,7 @@ import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
-__all__ = ["Layout", "forward", "grid_q", "sweep", "warm_up"]
+__all__ = ["Layout", "forward", "grid_q", "sweep", "sweep_per_sample", "warm_up"]
 
 FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.int64]
@@ -310,6 +310,35 @@ def sweep(
     return loss, q_peak, biggest
 
 
+@_jit
+def sweep_per_sample(
+    data: FloatArray,
+    w: FloatArray,
+    grad: FloatArray,
+    sizes: IntArray,
+    offsets: IntArray,
+    actions: FloatArray,
+    gamma: float,
+    alpha: float,
+) -> tuple[float, float, float]:
+    """One SONQL sweep as the papers word it: a back-propagation step of ``alpha`` per
+    sample, in the database's order, each one's target from the weights the step before it
+    left (:func:`sweep` on each row). Returns the mean of the samples' losses and the
+    largest ``|max_a' Q(s', a')|`` and ``|weight|``, as :func:`sweep` does."""
+    n = data.shape[0]
+    loss = 0.0
+    q_peak = 0.0
+    biggest = 0.0
+    for i in range(n):
+        one, q, b = sweep(data[i : i + 1], w, grad, sizes, offsets, actions, gamma, alpha)
+        loss += one
+        if math.isnan(q) or q > q_peak:  # NaN stays NaN and fails the guard
+            q_peak = q
+        if math.isnan(b) or b > biggest:
+            biggest = b
+    return loss / n, q_peak, biggest
+
+
 @functools.cache
 def warm_up() -> None:
     """Compile (or load from the disk cache) every kernel for the array layouts the
@@ -322,3 +351,4 @@ def warm_up() -> None:
     grid_q(np.zeros((1, 2)), w, layout.sizes, layout.offsets, actions, np.empty((1, 3)))
     forward(np.zeros((2, 3)), w, layout.sizes, layout.offsets)
     sweep(data, w, np.empty_like(w), layout.sizes, layout.offsets, actions, 0.9, 0.1)
+    sweep_per_sample(data, w, np.empty_like(w), layout.sizes, layout.offsets, actions, 0.9, 0.1)

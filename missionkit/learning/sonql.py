@@ -16,13 +16,14 @@ Design notes (why it looks like this):
   good at here: the seeded initialization (as ``torch.nn.Linear``), the ``state_dict``
   named like ``nn.Linear`` layers, and the checkpoint file (``torch.save``, loaded with
   ``weights_only``). The tests hold the sweep to torch autograd.
-* A sweep is one batch gradient step of size ``alpha`` on 0.5 * the *mean* squared TD
-  error over the database: each sample moves the weights alpha / N of what a per-sample
-  back-propagation step of ``alpha`` (the papers' wording) would, N the samples stored
-  (up to Table 1's 50), so the database size also sets the pace of learning. Every
+* A sweep is by default one batch gradient step of size ``alpha`` on 0.5 * the *mean*
+  squared TD error over the database: each sample moves the weights alpha / N of what a
+  per-sample back-propagation step of ``alpha`` (the papers' wording) would, N the samples
+  stored (up to Table 1's 50), so the database size also sets the pace of learning. Every
   figure of ``benchmarks/RESULTS.md`` was measured with this step; a 10 times larger one
   (alpha 1.0, a fifth of the summed loss's at 50 samples) learns URIS's yaw and X in half
-  the iterations but less surely (``RESULTS.md``, "Tried and rejected").
+  the iterations but less surely (``RESULTS.md``, "Tried and rejected"). ``update:
+  per_sample`` takes the papers' step, one per sample in the database's order.
 * float64 throughout, all weights in one flat vector: "are the weights finite?",
   "publish" and "restore" are single copies.
 * Two weight copies: the *training* weights (only ever touched by the thread holding the
@@ -60,7 +61,7 @@ from numpy.typing import ArrayLike, NDArray
 from missionkit.atomic import write_atomic
 from missionkit.learning import database, network
 from missionkit.learning.database import SampleDatabase, finite_vector
-from missionkit.learning.network import Layout, forward, grid_q, sweep
+from missionkit.learning.network import Layout, forward, grid_q, sweep, sweep_per_sample
 
 __all__ = ["CHECKPOINT_FORMAT", "SONQL", "LearnerDiverged", "SONQLSettings"]
 
@@ -70,6 +71,10 @@ FloatArray = NDArray[np.float64]
 
 CHECKPOINT_FORMAT = "missionkit.sonql"
 CHECKPOINT_VERSION = 1
+
+#: A sweep's kernel by ``SONQLSettings.update``: one step on the mean squared TD error over
+#: the database, or one per sample, in order (the papers' wording).
+UPDATES = {"batch": sweep, "per_sample": sweep_per_sample}
 
 #: The settings a checkpoint's weights are only meaningful under (SONQL.load with settings).
 _NETWORK_SETTINGS = ("state_dim", "hidden", "action_range")
@@ -101,6 +106,10 @@ class SONQLSettings:
     samples harder and forget the rest). ``max_abs_weight`` is one of the guard's bounds:
     a weight beyond it, a non-finite loss, or a ``|Q|`` ten times beyond the largest
     possible return stops learning and restores the last good weights.
+    ``update``: ``"batch"``, a sweep is one gradient step on the mean squared TD error (every
+    figure of ``benchmarks/RESULTS.md``), or ``"per_sample"``, one back-propagation step of
+    ``alpha`` per sample (REFERENCE §3's wording; on URIS with one sweep a step, within
+    seed noise of the batch's 10, ``RESULTS.md``).
     ``torch_threads``: passed to ``torch.set_num_threads`` on construction (process-wide;
     None leaves torch alone).
     """
@@ -116,6 +125,7 @@ class SONQLSettings:
     density: float = 0.1
     seed: int = 0
     sweeps_per_step: int = 10
+    update: str = "batch"
     max_abs_weight: float = 1.0e6
     torch_threads: int | None = 1
 
@@ -148,6 +158,8 @@ class SONQLSettings:
             problems.append(f"density must be >= 0, got {self.density}")
         if self.sweeps_per_step < 0:
             problems.append(f"sweeps_per_step must be >= 0, got {self.sweeps_per_step}")
+        if self.update not in UPDATES:
+            problems.append(f"update must be one of {', '.join(UPDATES)}, got {self.update!r}")
         if not self.max_abs_weight > 0:
             problems.append(f"max_abs_weight must be > 0, got {self.max_abs_weight}")
         if self.torch_threads is not None and self.torch_threads < 1:
@@ -344,7 +356,7 @@ class SONQL:
                     return False
                 data = self._take_samples()
             w, grad, actions = self._train, self._grad, self._actions
-            loss, q_peak, biggest = sweep(
+            loss, q_peak, biggest = UPDATES[st.update](
                 data, w, grad, lay.sizes, lay.offsets, actions, st.gamma, st.alpha
             )
             # |Q| can't exceed max|r| / (1 - gamma); far beyond that the net is diverging.

@@ -228,12 +228,23 @@ class SonqlSpec(StrictModel):
         [6], min_length=1, max_length=3, description="Neurons per tanh hidden layer."
     )
     database: DatabaseSpec = Field(DatabaseSpec())
+    update: Literal["batch", "per_sample"] = Field(
+        "batch",
+        description=(
+            "What a sweep of the database is: 'batch', one gradient step of alpha on the "
+            "mean squared TD error (each sample moves the weights alpha / N of a per-sample "
+            "step); 'per_sample', one back-propagation step of alpha per sample, in the "
+            "database's order, as the papers word it."
+        ),
+    )
     sweeps_per_step: Annotated[int, Field(ge=1, le=1000)] | None = Field(
         None,
         description=(
-            "Database sweeps per behavior step in deterministic mode. null: 10 per 0.3 s of "
-            "the vehicle's behavior period (URIS 10, ODIN 27), as the papers' learning thread "
-            "has the CPU a period leaves."
+            "Database sweeps per behavior step in deterministic mode. null: with 'batch' "
+            "updates, 10 per 0.3 s of the vehicle's behavior period (URIS 10, ODIN 27), as "
+            "the papers' learning thread has the CPU a period leaves; with 'per_sample', 1 "
+            "(every sample once an iteration, as the papers word it; 10 learned faster and "
+            "less surely)."
         ),
     )
     adapt_below: float | None = Field(
