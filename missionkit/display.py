@@ -111,8 +111,9 @@ class TaskLog:
 
     def __call__(self, run: MissionRun) -> None:
         for t in run.task_results[self._done :]:
+            then = f"; restarting from {t['restart_from']}" if "restart_from" in t else ""
             self.console.print(
-                f"{t['end_s']:8.1f} s  {_task_name(t)}: {t['outcome']} ({t['reason']})",
+                f"{t['end_s']:8.1f} s  {_task_name(t)}: {t['outcome']} ({t['reason']}){then}",
                 markup=False,
             )
         self._done = len(run.task_results)

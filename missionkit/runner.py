@@ -185,6 +185,8 @@ class MissionRun:
         self.task_results: list[dict[str, Any]] = []
         self.restarts = 0  # times a failed task sent the mission back (its on_failure)
         self._restarts: dict[int, int] = {}  # task index -> how often it did
+        #: DOF -> (the task whose start relearns it, the restart that asked for it)
+        self._pending_relearn: dict[str, tuple[int, int]] = {}
         self.dir: RunDirectory | None = None
         # Telemetry columns, laid out once (a row is built every step): every response
         # there is, the behaviors', every coordination node's (ids count from the root: a
@@ -398,9 +400,10 @@ class MissionRun:
 
     def _restart(self, index: int, end: TaskEnd) -> int | None:
         """Where the mission goes on after ``tasks[index]`` failed on every attempt, when
-        its ``on_failure`` restarts from an earlier task and may still: that task's index,
-        the DOFs of the tasks from there to here that say ``relearn`` started over. None
-        otherwise."""
+        its ``on_failure`` restarts from an earlier task and may still: that task's index.
+        Each DOF of the tasks from there to here that say ``relearn`` starts over when the
+        first of them to learn it starts (not before: a task between may still act on it).
+        None otherwise."""
         spec = self.mission.tasks[index]
         back = spec.on_failure
         if (
@@ -420,10 +423,20 @@ class MissionRun:
             time=self._restarts[index],
             of=back.times,
         )
-        again = self.mission.tasks[to : index + 1]
-        learned = dict.fromkeys(ref for t in again if t.relearn for ref in t.learn)
-        self._relearn(learned, f"restart {self.restarts}", restart=self.restarts)
+        for i in range(to, index + 1):
+            if self.mission.tasks[i].relearn:
+                for ref in self.mission.tasks[i].learn:
+                    if self._pending_relearn.get(ref, (-1, 0))[1] != self.restarts:
+                        self._pending_relearn[ref] = (i, self.restarts)
         return to
+
+    def _relearn_after_restart(self, index: int) -> None:
+        """Before the first attempt of ``tasks[index]``: the DOFs a restart left for it to
+        start over (:meth:`_restart`)."""
+        due = [(ref, n) for ref, (i, n) in self._pending_relearn.items() if i == index]
+        for ref, n in due:
+            del self._pending_relearn[ref]
+            self._relearn([ref], f"restart {n}", restart=n)
 
     def _event(self, kind: str, **fields: Any) -> None:
         if self.dir is not None:
@@ -483,18 +496,21 @@ class MissionRun:
             while index < len(self.mission.tasks):
                 spec = self.mission.tasks[index]
                 for attempt in itertools.count(1):
-                    if attempt > 1 and spec.relearn:
+                    if attempt == 1:
+                        self._relearn_after_restart(index)
+                    elif spec.relearn:
                         # a pass after a restart draws other weights than the first's retry
                         again = f"restart {self.restarts} " if self.restarts else ""
                         self._relearn(spec.learn, f"{again}attempt {attempt}", attempt=attempt)
                     task = self._start_task(index, attempt)
                     end = self._run_task(task, on_step)
                     self._end_task(task, end)
+                    retry = task.retry(end)
+                    back = None if retry else self._restart(index, end)
                     if on_step is not None:
-                        on_step(self)  # the display sees how the task ended
-                    if not task.retry(end):
+                        on_step(self)  # the display sees how the task ended, and what next
+                    if not retry:
                         break
-                back = self._restart(index, end)
                 if back is not None:
                     index = back
                 elif task.stops_mission(end):

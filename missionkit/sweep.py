@@ -245,7 +245,7 @@ def report(runs: Sequence[dict[str, Any]], focus: str | None = None) -> list[tup
         rows.append(("tasks that did not succeed", failed))
     restarted = sorted(r["seed"] for r in runs if r.get("restarts"))
     if restarted:  # their learning was done again: the counts below are of the new learners
-        rows.append(("runs restarted from an earlier task (on_failure)", _seeds(restarted)))
+        rows.append(("runs restarted (on_failure: restart_from)", _seeds(restarted)))
     for ref in _refs(runs):
         conv = _converged(runs, ref)
         within = share(*c[f"{ref}: within {WITHIN_ITERATIONS} iterations"])

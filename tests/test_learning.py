@@ -189,6 +189,13 @@ def test_settings_round_trip_and_validation() -> None:
     d = st_.to_dict()
     assert d["hidden"] == [6, 3] and d["action_range"] == [-2.0, 2.0]
     assert SONQLSettings.from_dict(d) == st_
+    # the batch step, the default, is not written: checkpoints load in versions without it
+    assert "update" not in d
+    papers = SONQLSettings(update="per_sample")
+    assert papers.to_dict()["update"] == "per_sample"
+    assert SONQLSettings.from_dict(papers.to_dict()) == papers
+    with pytest.raises(ValueError, match="update"):
+        SONQLSettings(update="sgd")
     with pytest.raises(ValueError, match="gamma") as info:
         SONQLSettings(gamma=1.0, epsilon=2.0)
     assert "epsilon" in str(info.value)  # every problem in one message

@@ -24,7 +24,7 @@ from hypothesis import strategies as st
 from rich.console import Console
 
 from missionkit import runner as runner_module
-from missionkit.display import summary_table
+from missionkit.display import TaskLog, summary_table
 from missionkit.learning import SONQL
 from missionkit.mission.errors import MissionInvalid
 from missionkit.mission.loader import load_mission
@@ -295,9 +295,13 @@ def test_a_failed_task_restarts_the_mission_from_an_earlier_one(
 
     out = tmp_path / "run"
     labels: set[str] = set()
+    log = TaskLog(Console(record=True, width=200))  # what a pipe shows as each task ends
     result = MissionRun(load_mission(path), RunOptions(out=out)).run(
-        on_step=lambda r: (on_step(r), labels.add(r.status().task))
+        on_step=lambda r: (on_step(r), labels.add(r.status().task), log(r))
     )
+    logged = log.console.export_text().splitlines()
+    assert len(logged) == 9 and logged[2].endswith("; restarting from learn_yaw")
+    assert not logged[8].endswith("learn_yaw")
     assert result.outcome == "failure" and result.exit_code == 1
     # what a person sees while it runs: which pass of the mission this is
     assert {"learn_yaw", "wait_lost", "learn_yaw (pass 2)", "wait_lost (pass 3)"} <= labels
@@ -334,6 +338,47 @@ def test_a_failed_task_restarts_the_mission_from_an_earlier_one(
     text = console.export_text()
     assert text.count("timeout after 0.9 s; restarting from learn_yaw") == 2
     assert "(relearned 2x)" in text
+
+
+def test_a_dof_a_restart_relearns_starts_over_when_its_task_does(
+    write_mission: Any, tmp_path: Path
+) -> None:
+    """Not at the restart: a task between the restart's target and the relearning task
+    acts on what was learned, not on fresh random weights."""
+    learn = {**LEARN_YAW[0], "until": [{"steps": 8}], "timeout": 30}
+    use = {"name": "use", "idle": ["target_following.x"], "until": [{"steps": 3}]}
+    tune = {
+        **LEARN_YAW[0],
+        "name": "tune",
+        "until": [{"wall_distance_below": 0.01}],  # cannot hold: the task times out
+        "timeout": 0.9,
+        "relearn": True,
+        "on_failure": {"restart_from": "use"},
+    }
+    seen: list[tuple[str, int, int]] = []
+    run = MissionRun(
+        load_mission(write_mission([learn, use, tune])), RunOptions(out=tmp_path / "r")
+    )
+    result = run.run(
+        on_step=lambda r: (
+            seen.append((r.task.name, r.restarts, id(r.layer.unit(YAW).learner)))
+            if r.task
+            else None
+        )
+    )
+    assert [t["name"] for t in result.summary["tasks"]] == [
+        "learn_yaw",
+        "use",
+        "tune",
+        "use",
+        "tune",
+    ]
+    learner = {(name, n): ident for name, n, ident in seen}
+    assert learner[("use", 1)] == learner[("tune", 0)]  # the first pass's, kept
+    assert learner[("tune", 1)] != learner[("tune", 0)]  # fresh, once tune starts again
+    events = [json.loads(x) for x in (tmp_path / "r" / "events.jsonl").read_text().splitlines()]
+    relearn = next(e for e in events if e["event"] == "relearn")
+    assert relearn["t"] == result.summary["tasks"][4]["start_s"]
 
 
 def test_each_learner_a_restart_and_its_retries_start_is_a_new_one(

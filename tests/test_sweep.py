@@ -209,8 +209,6 @@ def test_the_report_names_the_runs_a_failure_restarted() -> None:
         runs[s]["restarts"] = 1
         runs[s]["tasks"].insert(0, {"name": "learn", "outcome": "failure", "restart_from": "a"})
     rows = dict(report(runs, "follow"))
-    assert rows["runs restarted from an earlier task (on_failure)"] == "2 (1, 4)"
+    assert rows["runs restarted (on_failure: restart_from)"] == "2 (1, 4)"
     assert rows["tasks that did not succeed"] == "learn (failure): 2"
-    assert "runs restarted from an earlier task (on_failure)" not in dict(
-        report(runs[:1], "follow")
-    )
+    assert "runs restarted (on_failure: restart_from)" not in dict(report(runs[:1], "follow"))

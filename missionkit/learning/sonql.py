@@ -109,7 +109,8 @@ class SONQLSettings:
     ``update``: ``"batch"``, a sweep is one gradient step on the mean squared TD error (every
     figure of ``benchmarks/RESULTS.md``), or ``"per_sample"``, one back-propagation step of
     ``alpha`` per sample (REFERENCE §3's wording; on URIS with one sweep a step, within
-    seed noise of the batch's 10, ``RESULTS.md``).
+    seed noise of the batch's 10, ``RESULTS.md``). ``sweeps_per_step`` stays 10 here
+    whatever the update: a mission's DOF with per-sample updates defaults to 1.
     ``torch_threads``: passed to ``torch.set_num_threads`` on construction (process-wide;
     None leaves torch alone).
     """
@@ -168,10 +169,13 @@ class SONQLSettings:
             raise ValueError("invalid SONQL settings: " + "; ".join(problems))
 
     def to_dict(self) -> dict[str, Any]:
-        """Plain JSON/YAML-friendly values (tuples become lists)."""
+        """Plain JSON/YAML-friendly values (tuples become lists); ``update`` only when not
+        the batch step, so that such checkpoints still load in versions without it."""
         d = dataclasses.asdict(self)
         d["action_range"] = list(self.action_range)
         d["hidden"] = list(self.hidden)
+        if self.update == "batch":
+            del d["update"]
         return d
 
     @classmethod

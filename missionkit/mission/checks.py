@@ -427,23 +427,25 @@ class _Checker:
     def failure_handling(self, path: Path, task: Task) -> None:
         """What a task says to do when it fails: only a timeout fails a task, only a retry
         or a restart through the task relearns, and only the DOFs it learns."""
+        restarted = self.restarted(path)
         if task.timeout is None:
             for key in ("retries", "on_failure", "relearn"):
-                if key == "relearn" and self.restarted(path):
-                    continue
-                if key in task.model_fields_set:
+                if key in task.model_fields_set and not (key == "relearn" and restarted):
                     self.warn(
                         (*path, key),
                         f"task '{task.name}' has no timeout, so it never fails: "
                         f"'{key}' never applies",
                     )
-        elif task.relearn and not task.retries and not self.restarted(path):
-            self.warn(
-                (*path, "relearn"),
-                "the task never runs again (no 'retries', and no 'on_failure' restarts "
-                "from it or a task before it): it never applies",
-            )
-        elif task.relearn and not task.learn:
+            runs_again = restarted
+        else:
+            runs_again = bool(task.retries) or restarted
+            if task.relearn and not runs_again:
+                self.warn(
+                    (*path, "relearn"),
+                    "the task never runs again (no 'retries', and no 'on_failure' restarts "
+                    "from it or a task before it): it never applies",
+                )
+        if task.relearn and runs_again and not task.learn:
             self.warn((*path, "relearn"), "the task learns no DOF ('learn'): nothing to relearn")
 
     def restarted(self, path: Path) -> bool:

@@ -1,6 +1,8 @@
 # a restart runs again the tasks it goes back over: their relearn applies without retries
-# (learn_yaw's, find's own); after the task that restarts, relearn never applies
-# warn: 38:14: tasks.2.relearn: the task never runs again (no 'retries', and no 'on_failure' restarts from it or a task before it): it never applies
+# (learn_yaw's, find's own; pause's has nothing to relearn); after the task that restarts,
+# relearn never applies
+# warn: 32:14: tasks.1.relearn: the task learns no DOF ('learn'): nothing to relearn
+# warn: 43:14: tasks.3.relearn: the task never runs again (no 'retries', and no 'on_failure' restarts from it or a task before it): it never applies
 name: relearn_by_restart
 vehicle: uris
 world:
@@ -24,6 +26,9 @@ tasks:
     learn: [target_following.yaw]
     until: [{converged: target_following.yaw}]
     timeout: 60
+    relearn: true
+  - name: pause                  # no timeout, run again by find's restart: learns nothing
+    until: [{duration: 1}]
     relearn: true
   - name: find
     learn: [target_following.yaw]
