@@ -664,7 +664,7 @@ class Task(StrictModel):
         "mission's outcome does not count it (a task that may fail); {restart_from: TASK} "
         "goes back to that task (this one or an earlier one) and runs the mission on from "
         "there, up to 'times' times (the tasks it goes back over that say 'relearn' learn "
-        "from fresh weights).",
+        "from fresh weights, each DOF from the first such task's start).",
     )
 
     def dof_mode(self, ref: str) -> DofMode:
