@@ -10,7 +10,6 @@ sensors -> behaviors -> coordinator -> low-level control -> vehicle -> world.
 from __future__ import annotations
 
 import contextlib
-import itertools
 import math
 import threading
 import time
@@ -494,23 +493,7 @@ class MissionRun:
         try:
             index = 0
             while index < len(self.mission.tasks):
-                spec = self.mission.tasks[index]
-                for attempt in itertools.count(1):
-                    if attempt == 1:
-                        self._relearn_after_restart(index)
-                    elif spec.relearn:
-                        # a pass after a restart draws other weights than the first's retry
-                        again = f"restart {self.restarts} " if self.restarts else ""
-                        self._relearn(spec.learn, f"{again}attempt {attempt}", attempt=attempt)
-                    task = self._start_task(index, attempt)
-                    end = self._run_task(task, on_step)
-                    self._end_task(task, end)
-                    retry = task.retry(end)
-                    back = None if retry else self._restart(index, end)
-                    if on_step is not None:
-                        on_step(self)  # the display sees how the task ended, and what next
-                    if not retry:
-                        break
+                task, end, back = self._attempts(index, on_step)
                 if back is not None:
                     index = back
                 elif task.stops_mission(end):
@@ -533,6 +516,31 @@ class MissionRun:
                     files.callback(self.dir.summary, summary)
                     self.layer.save_weights(self.dir.weights_dir)
         return RunResult(summary, out)
+
+    def _attempts(
+        self, index: int, on_step: Callable[[MissionRun], None] | None
+    ) -> tuple[ActiveTask, TaskEnd, int | None]:
+        """``tasks[index]`` run until it does not fail or has no retries left: its last
+        attempt, how that ended, and the task a restart goes back to (None: none)."""
+        spec = self.mission.tasks[index]
+        attempt = 0
+        while True:
+            attempt += 1
+            if attempt == 1:
+                self._relearn_after_restart(index)
+            elif spec.relearn:
+                # a pass after a restart draws other weights than the first's retry
+                again = f"restart {self.restarts} " if self.restarts else ""
+                self._relearn(spec.learn, f"{again}attempt {attempt}", attempt=attempt)
+            task = self._start_task(index, attempt)
+            end = self._run_task(task, on_step)
+            self._end_task(task, end)
+            retry = task.retry(end)
+            back = None if retry else self._restart(index, end)
+            if on_step is not None:
+                on_step(self)  # the display sees how the task ended, and what comes next
+            if not retry:
+                return task, end, back
 
     def _end_open_task(self, error: BaseException) -> None:
         """The task a crash (or Ctrl-C outside the CLI's handlers) stopped midway, ended in
