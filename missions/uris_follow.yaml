@@ -100,7 +100,7 @@ tasks:
     until: [{converged: {dof: target_following.yaw, window: 40}}]
     timeout: 150                 # 500 iterations at 0.3 s
     relearn: true                # a retry or a restart teaches yaw anew, from fresh weights
-    retries: 1                   # (no first pass of seeds 0-5119 needed it)
+    retries: 1                   # (no first pass of seeds 0-6143 needed it)
   - name: learn_x                # 000 §IV-B: X learned in 350 iterations (105 s)
     learn: [target_following.x]
     events:                      # 001 §4.2: the target was moved by hand; here it comes and

@@ -104,7 +104,7 @@ tasks:
     until: [{converged: {dof: target_following.x, window: 40, unassisted: true}}]
     timeout: 1200                # as in uris_follow.yaml
     relearn: true                # as in uris_follow.yaml: yaw and X taught again when X
-    on_failure: {restart_from: learn_yaw}   # cannot learn (712, 2411, 3967 of 0-4095)
+    on_failure: {restart_from: learn_yaw}   # cannot learn (5 of seeds 0-5119, as there)
   - name: target_close           # Fig. 20: "the target was placed close to the vehicle so
     events:                      # that the vehicle went backward until the wall was found"
       - at: 0.0                  # assumption: brought to 0.5 m from the vehicle at 10 cm/s
