@@ -111,9 +111,8 @@ class TaskLog:
 
     def __call__(self, run: MissionRun) -> None:
         for t in run.task_results[self._done :]:
-            then = f"; restarting from {t['restart_from']}" if "restart_from" in t else ""
             self.console.print(
-                f"{t['end_s']:8.1f} s  {_task_name(t)}: {t['outcome']} ({t['reason']}){then}",
+                f"{t['end_s']:8.1f} s  {_task_name(t)}: {t['outcome']} ({t['reason']}){_then(t)}",
                 markup=False,
             )
         self._done = len(run.task_results)
@@ -123,6 +122,11 @@ def _task_name(result: dict[str, Any]) -> str:
     """A task's name in the summary, with its attempt when it was retried."""
     attempt = result.get("attempt", 1)  # run directories of earlier versions have none
     return result["name"] if attempt == 1 else f"{result['name']} #{attempt}"
+
+
+def _then(result: dict[str, Any]) -> str:
+    """Where the mission went after a task that sent it back (its ``on_failure``)."""
+    return f"; restarting from {result['restart_from']}" if "restart_from" in result else ""
 
 
 def _short(ref: str, refs: list[str]) -> str:
@@ -164,7 +168,7 @@ def summary_table(summary: dict[str, Any]) -> Group:
             f"{t['duration_s']:.1f} s",
             Text.assemble(
                 t["reason"],
-                f"; restarting from {t['restart_from']}" if "restart_from" in t else "",
+                _then(t),
                 ("\n" + means if means else "", "dim"),
             ),
         )

@@ -422,11 +422,12 @@ class MissionRun:
             time=self._restarts[index],
             of=back.times,
         )
+        first: dict[str, int] = {}  # each DOF relearned by the first task that learns it
         for i in range(to, index + 1):
             if self.mission.tasks[i].relearn:
                 for ref in self.mission.tasks[i].learn:
-                    if self._pending_relearn.get(ref, (-1, 0))[1] != self.restarts:
-                        self._pending_relearn[ref] = (i, self.restarts)
+                    first.setdefault(ref, i)
+        self._pending_relearn |= {ref: (i, self.restarts) for ref, i in first.items()}
         return to
 
     def _relearn_after_restart(self, index: int) -> None:

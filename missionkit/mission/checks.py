@@ -155,6 +155,7 @@ class _Checker:
         self.has_camera = profile.sensors.camera is not None
         self.has_positioning = profile.sensors.positioning is not None
         self.hull = profile.geometry.diameter / 2
+        self.task_names = [t.name for t in mission.tasks]
 
     def run(self) -> list[Problem]:
         self.priority()
@@ -452,7 +453,7 @@ class _Checker:
         """Whether a failure may run the task at ``path`` again by a restart: its own or a
         later task's ``on_failure`` restarts from it or from a task before it."""
         index = cast(int, path[-1])
-        names = [t.name for t in self.m.tasks]
+        names = self.task_names
         return any(
             isinstance(t.on_failure, RestartFrom)
             and t.timeout is not None
@@ -466,7 +467,7 @@ class _Checker:
         if not isinstance(task.on_failure, RestartFrom):
             return
         name = task.on_failure.restart_from
-        names = [t.name for t in self.m.tasks]
+        names = self.task_names
         if name in names[: i + 1]:
             return
         self.add(
