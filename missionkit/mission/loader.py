@@ -730,7 +730,9 @@ def _translate_one(err: ErrorDetails, where: _Where) -> _Found:
     if kind in ("value_error", "assertion_error") and "error" in ctx:
         return _Found(str(ctx["error"]), path)
     message = err["msg"][:1].lower() + err["msg"][1:]
-    return _Found(f"{message} (got {describe(value)})", path)
+    # a custom message quotes the words it takes: a misspelt one gets its suggestion
+    hint = did_you_mean(value, _QUOTED.findall(message)) if isinstance(value, str) else ""
+    return _Found(f"{message} (got {describe(value)}){hint}", path)
 
 
 def _translate(

@@ -603,7 +603,8 @@ class RestartFrom(StrictModel):
 def _on_failure_kind(v: Any) -> str | None:
     if isinstance(v, dict | RestartFrom):
         return "restart"
-    return "mode" if isinstance(v, str) else None
+    # any other value, a misspelt word too, gets the message that names both forms
+    return "mode" if v in ("stop", "continue") else None
 
 
 OnFailure = Annotated[

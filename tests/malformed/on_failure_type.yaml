@@ -1,6 +1,7 @@
 # on_failure is a word or a mapping
-# expect: 27:17: tasks.0.on_failure: must be 'stop', 'continue' or {restart_from: TASK} (got a list)
-# expect: 31:17: tasks.1.on_failure: must be one of 'stop', 'continue', got the string 'restart'
+# expect: 28:17: tasks.0.on_failure: must be 'stop', 'continue' or {restart_from: TASK} (got a list)
+# expect: 32:17: tasks.1.on_failure: must be 'stop', 'continue' or {restart_from: TASK} (got the string 'restart')
+# expect: 35:17: tasks.2.on_failure: must be 'stop', 'continue' or {restart_from: TASK} (got the string 'stpo') (did you mean 'stop'?)
 name: on_failure_type
 vehicle: uris
 world:
@@ -29,3 +30,6 @@ tasks:
     until: [{target_seen: 3}]
     timeout: 30
     on_failure: restart
+  - name: hold
+    until: [{duration: 5}]
+    on_failure: stpo
