@@ -232,6 +232,8 @@ def events_timeline(events: list[dict[str, Any]]) -> Table:
             text = Text(f"{e['dof']} stopped learning: {e['reason']}", style="red")
         elif kind == "learner_error":
             text = Text(f"{e['dof']}'s learning thread failed: {e['error']}", style="red")
+        elif kind == "crash":
+            text = Text(f"the run crashed between tasks: {e['error']}", style="red")
         elif kind == "restart":
             times = f"{e['time']} of {e['of']}"
             text = f"{e['task']} failed: the mission restarts from {e['to']} ({times})"

@@ -183,6 +183,7 @@ class MissionRun:
         self.coordinator: Coordinator | None = None
         self.task_results: list[dict[str, Any]] = []
         self.restarts = 0  # times a failed task sent the mission back (its on_failure)
+        self.error: str | None = None  # what crashed the run ("Type: message"), if it did
         self._restarts: dict[int, int] = {}  # task index -> how often it did
         #: DOF -> (the task whose start relearns it, the restart that asked for it)
         self._pending_relearn: dict[str, tuple[int, int]] = {}
@@ -504,6 +505,8 @@ class MissionRun:
                     index += 1
         except BaseException as e:  # a crashed run must not leave a "success" summary
             outcome = "interrupted" if isinstance(e, KeyboardInterrupt) else "failure"
+            if not isinstance(e, KeyboardInterrupt):
+                self.error = f"{type(e).__name__}: {e}"
             self._end_open_task(e)
             raise
         finally:
@@ -545,16 +548,17 @@ class MissionRun:
 
     def _end_open_task(self, error: BaseException) -> None:
         """The task a crash (or Ctrl-C outside the CLI's handlers) stopped midway, ended in
-        the record with why, as a signal's interruption is."""
-        if self.task is None or len(self.task_results) == len(self.tasks_run):
-            return  # between tasks
-        if isinstance(error, KeyboardInterrupt):
-            end = TaskEnd("interrupted", "interrupted")
-        else:
-            end = TaskEnd("failure", f"the run crashed: {type(error).__name__}: {error}")
+        the record with why, as a signal's interruption is; a crash between tasks is an
+        event of its own."""
         # recording it must not hide the error itself (the events file may be what failed)
         with contextlib.suppress(Exception):
-            self._end_task(self.task, end)
+            if self.task is not None and len(self.task_results) < len(self.tasks_run):
+                if self.error is None:
+                    self._end_task(self.task, TaskEnd("interrupted", "interrupted"))
+                else:
+                    self._end_task(self.task, TaskEnd("failure", f"the run crashed: {self.error}"))
+            elif self.error is not None:
+                self._event("crash", error=self.error)
 
     def _run_task(self, task: ActiveTask, on_step: Callable[[MissionRun], None] | None) -> TaskEnd:
         for motion in task.due_motions(self.t):
@@ -646,6 +650,7 @@ class MissionRun:
             "weights": None if self.options.weights is None else str(self.options.weights),
             "tasks": self.task_results,
             "restarts": self.restarts,
+            **({"error": self.error} if self.error is not None else {}),
             "learning": learning,
             "safety": {
                 "min_wall_distance_m": round(self.min_wall, 6) if self.steps else None,

@@ -24,7 +24,7 @@ from hypothesis import strategies as st
 from rich.console import Console
 
 from missionkit import runner as runner_module
-from missionkit.display import TaskLog, summary_table
+from missionkit.display import TaskLog, events_timeline, summary_table
 from missionkit.learning import SONQL
 from missionkit.mission.errors import MissionInvalid
 from missionkit.mission.loader import load_mission
@@ -909,6 +909,32 @@ def test_a_crashed_run_does_not_claim_success(
         "task_start",
         "task_end",
     ]
+
+
+def test_a_crash_between_tasks_is_recorded(
+    write_mission: Any, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """No task is open to take the reason: the events and the summary say what crashed."""
+    run = MissionRun(load_mission(write_mission()), RunOptions(out=tmp_path / "run"))
+    start = run._start_task
+
+    def second_fails(index: int, attempt: int) -> Any:
+        if index == 1:
+            raise RuntimeError("boom")
+        return start(index, attempt)
+
+    monkeypatch.setattr(run, "_start_task", second_fails)
+    with pytest.raises(RuntimeError):
+        run.run()
+    s = json.loads((tmp_path / "run" / "summary.json").read_text())
+    assert (s["outcome"], s["error"]) == ("failure", "RuntimeError: boom")
+    assert [t["outcome"] for t in s["tasks"]] == ["success"]
+    events = [json.loads(x) for x in (tmp_path / "run" / "events.jsonl").read_text().splitlines()]
+    assert events[-1]["event"] == "crash"
+    assert events[-1]["error"] == "RuntimeError: boom"
+    console = Console(record=True, width=200)
+    console.print(events_timeline(events))
+    assert "the run crashed between tasks: RuntimeError: boom" in console.export_text()
 
 
 def test_files_that_cannot_be_written_do_not_hide_one_another(
