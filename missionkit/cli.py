@@ -566,6 +566,14 @@ def show(
     with_events: Annotated[
         bool, typer.Option("--events", help="Also the run's events, as a timeline.")
     ] = False,
+    with_policy: Annotated[
+        bool,
+        typer.Option(
+            "--policy",
+            help="Also what each learned DOF does at the end: its greedy action over its "
+            "state, and where its samples are.",
+        ),
+    ] = False,
 ) -> None:
     """Show an earlier run's summary or sweep's report, as `run` and `sweep` do at their end
     (exit 2 if there is none)."""
@@ -588,6 +596,8 @@ def show(
         else:
             if with_events:
                 _print_events(path.parent / "events.jsonl")
+            if with_policy:
+                _print_policies(path.parent)
             _print_summary(summary, path.parent)
     except (AttributeError, KeyError, TypeError, ValueError):
         print_plain(f"{path}: not a summary written by missionkit run", err)
@@ -651,6 +661,41 @@ def _print_events(path: Path) -> None:
         print_plain(f"{path}: cannot read: {e}", err)
         raise typer.Exit(EXIT_INVALID) from None
     out.print(events_timeline(events))
+
+
+def _print_policies(run_dir: Path) -> None:
+    """Each checkpoint of the run's ``weights/``, as :func:`~missionkit.display.policy_table`
+    shows it, its state named from the run's ``mission.yaml``."""
+    from missionkit.display import policy_table
+    from missionkit.learning.sonql import SONQL
+
+    files = sorted((run_dir / "weights").glob("*.pt"))
+    if not files:
+        print_plain(f"{run_dir / 'weights'}: no checkpoints: the run learned nothing", err)
+        raise typer.Exit(EXIT_INVALID)
+    for f in files:
+        try:
+            learner = SONQL.load(f)
+        except ValueError as e:
+            print_plain(str(e), err)
+            raise typer.Exit(EXIT_INVALID) from None
+        dim = learner.settings.state_dim
+        names = _state_names(run_dir / "mission.yaml", f.stem) or [f"s{i}" for i in range(dim)]
+        out.print(policy_table(f.stem, learner, names[:dim]))
+
+
+def _state_names(mission: Path, ref: str) -> list[str] | None:
+    """The ``state`` of the learned DOF ``ref`` (``behavior.dof``) in a run's mission file,
+    or None if it is not there to read."""
+    import yaml
+
+    behavior, _, dof = ref.rpartition(".")
+    try:
+        data = yaml.safe_load(mission.read_text(encoding="utf-8"))
+        state = data["behaviors"][behavior]["dofs"][dof]["state"]
+    except (OSError, UnicodeDecodeError, yaml.YAMLError, KeyError, TypeError):
+        return None
+    return [str(v) for v in state] if isinstance(state, list) else None
 
 
 def _json_lines(path: Path) -> list[Any]:

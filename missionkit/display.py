@@ -15,6 +15,9 @@ from rich.table import Table
 from rich.text import Text
 
 if TYPE_CHECKING:  # `missionkit show` needs neither the simulator nor numpy
+    from collections.abc import Sequence
+
+    from missionkit.learning.sonql import SONQL
     from missionkit.runner import MissionRun, RunStatus
 
 _OUTCOME_STYLE = {
@@ -242,4 +245,46 @@ def events_timeline(events: list[dict[str, Any]]) -> Table:
             text = f"{e['dof']} starts learning over ({why})"
         if text is not None:
             table.add_row(f"{t:.1f} s", text)
+    return table
+
+
+#: The values of a DOF's first state variable the policy view shows, a row each.
+POLICY_ROWS = tuple(i / 4 for i in range(-4, 5))
+
+
+def policy_table(ref: str, learner: SONQL, names: Sequence[str]) -> Table:
+    """What a learned DOF does after its run: the greedy action and its Q over the first
+    state variable (the others at 0), beside how many of its samples lie in each row's
+    band. An action where it holds no sample is the network's extrapolation, not something
+    it learned (URIS's X reversing with the target far, README "What still fails")."""
+    db = learner.database
+    states = db.states.tolist()
+    half = (POLICY_ROWS[1] - POLICY_ROWS[0]) / 2
+    spans = ", ".join(
+        f"{name} {min(col):+.2f}..{max(col):+.2f}"
+        for name, col in zip(names, zip(*states, strict=True), strict=False)
+    )
+    caption = f"{len(db)}/{db.capacity} samples" + (f": {spans}" if states else "")
+    if len(names) > 1:
+        caption += f"; {', '.join(names[1:])} at 0"
+    table = Table(
+        title=ref,
+        title_justify="left",
+        caption=caption,
+        caption_justify="left",
+        header_style="bold",
+        box=box.SIMPLE_HEAD,
+    )
+    for col in (names[0], "greedy action", "Q", "samples"):
+        table.add_column(col, justify="right")
+    for v in POLICY_ROWS:
+        state = [v] + [0.0] * (len(names) - 1)
+        near = sum(1 for s in states if -half <= s[0] - v < half)
+        q = float(learner.q_values(state).max())
+        table.add_row(
+            f"{v:+.2f}",
+            f"{learner.greedy_action(state):+.1f}",
+            f"{q:.2f}",
+            str(near) if near else Text("0", style="dim"),
+        )
     return table

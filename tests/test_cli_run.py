@@ -14,6 +14,7 @@ import time
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import pytest
 import yaml
 from conftest import BASE_MISSION
@@ -282,6 +283,44 @@ def test_show_events_tells_the_run_as_a_timeline(write_mission: Any, tmp_path: P
     events.unlink()
     code, output = invoke("show", out, "--events")
     assert code == 2 and "no events" in output
+
+
+def test_show_policy_tells_what_each_learned_dof_does(write_mission: Any, tmp_path: Path) -> None:
+    from missionkit.display import POLICY_ROWS
+    from missionkit.learning import SONQL
+
+    out = tmp_path / "run"
+    assert invoke("run", write_mission(), "--out", out, "--quiet")[0] == 0
+    code, shown = invoke("show", out, "--policy")
+    assert code == 0, shown
+    yaw = SONQL.load(out / "weights" / "target_following.yaw.pt")
+    table = shown[shown.index("target_following.yaw") :]
+    rows = {}
+    for line in table.splitlines():
+        cells = line.split()
+        if len(cells) == 4 and cells[0] in {f"{v:+.2f}" for v in POLICY_ROWS}:
+            rows.setdefault(cells[0], cells[1:])
+    assert len(rows) == len(POLICY_ROWS)
+    states = yaw.database.states
+    for v in POLICY_ROWS:
+        greedy, q, samples = rows[f"{v:+.2f}"]
+        assert greedy == f"{yaw.greedy_action([v, 0.0]):+.1f}"
+        assert float(q) == pytest.approx(float(yaw.q_values([v, 0.0]).max()), abs=0.006)
+        d = states[:, 0] - v
+        assert int(samples) == int(np.sum((d >= -0.125) & (d < 0.125)))
+    assert sum(int(r[2]) for r in rows.values()) == len(yaw.database) > 0
+    # the state's names come from the run's mission, and where its samples are
+    lo, hi = states[:, 0].min(), states[:, 0].max()
+    caption = f"{len(yaw.database)}/{yaw.settings.database_size} samples: f_y {lo:+.2f}..{hi:+.2f}"
+    assert caption in " ".join(table.split())
+    # nothing to show: no checkpoints, or a file that is none
+    (out / "weights" / "target_following.x.pt").write_text("not a checkpoint")
+    code, output = invoke("show", out, "--policy")
+    assert code == 2 and "target_following.x.pt: not a SONQL checkpoint" in output
+    for f in (out / "weights").glob("*.pt"):
+        f.unlink()
+    code, output = invoke("show", out, "--policy")
+    assert code == 2 and "no checkpoints" in output
 
 
 @pytest.mark.parametrize(
