@@ -337,17 +337,19 @@ def run(
     except (OSError, ValueError) as e:
         print_plain(f"{file}: {e}", err)
         raise typer.Exit(EXIT_INVALID) from None
-    try:
-        result = _run_with_signals(mission_run, quiet)
-    except OSError as e:
-        reason = e.strerror or str(e)
-        if not target.exists():
-            print_plain(f"--out: cannot create {target}: {reason}", err)
-            raise typer.Exit(EXIT_INVALID) from None
-        print_plain(f"{target}: the run stopped: writing its files failed: {reason}", err)
-        raise typer.Exit(EXIT_CODES["failure"]) from None
-    if not quiet:
-        _print_summary(result.summary, target)
+    # SIGINT and SIGTERM end the run cleanly; after it, one more does not cut its summary
+    with _on_signals(lambda signum, frame: mission_run.request_stop()):
+        try:
+            result = _run_viewed(mission_run, quiet)
+        except OSError as e:
+            reason = e.strerror or str(e)
+            if not target.exists():
+                print_plain(f"--out: cannot create {target}: {reason}", err)
+                raise typer.Exit(EXIT_INVALID) from None
+            print_plain(f"{target}: the run stopped: writing its files failed: {reason}", err)
+            raise typer.Exit(EXIT_CODES["failure"]) from None
+        if not quiet:
+            _print_summary(result.summary, target)
     raise typer.Exit(result.exit_code)
 
 
@@ -429,16 +431,21 @@ def sweep(
     except OSError as e:
         print_plain(f"--out: cannot create {target}: {e.strerror or e}", err)
         raise typer.Exit(EXIT_INVALID) from None
-    runs, interrupted = _sweep_into(target, file, seeds, overrides or [], workers, quiet)
-    doc = {"mission": loaded.mission.name, "file": file, "overrides": overrides or []}
-    doc |= {"seeds": [r["seed"] for r in runs], "focus": focus, "interrupted": interrupted}
-    doc |= {"report": dict(report(runs, focus)), "failed": failed(runs)}
-    doc["poor"] = poor(runs, focus)
-    (target / "report.json").write_text(json.dumps(doc, indent=1) + "\n", encoding="utf-8")
-    if output_format is Format.json:
-        print_plain(json.dumps(doc, indent=1))
-    else:
-        _print_sweep(doc, target)
+    interrupt = _Interrupt()
+    with _on_signals(interrupt):
+        runs, interrupted = _sweep_into(
+            target, file, seeds, overrides or [], workers, quiet, interrupt
+        )
+        interrupt.disarm()  # the runs are over: another signal does not cut their report short
+        doc = {"mission": loaded.mission.name, "file": file, "overrides": overrides or []}
+        doc |= {"seeds": [r["seed"] for r in runs], "focus": focus, "interrupted": interrupted}
+        doc |= {"report": dict(report(runs, focus)), "failed": failed(runs)}
+        doc["poor"] = poor(runs, focus)
+        (target / "report.json").write_text(json.dumps(doc, indent=1) + "\n", encoding="utf-8")
+        if output_format is Format.json:
+            print_plain(json.dumps(doc, indent=1))
+        else:
+            _print_sweep(doc, target)
     if interrupted:
         raise typer.Exit(130)
     raise typer.Exit(0 if all(r["outcome"] == "success" for r in runs) else 1)
@@ -451,9 +458,10 @@ def _sweep_into(
     overrides: list[str],
     workers: int | None,
     quiet: bool,
+    interrupt: _Interrupt,
 ) -> tuple[list[dict[str, Any]], bool]:
     """The summaries of the sweep's runs, each appended to ``summaries.jsonl`` as it comes,
-    and whether a signal stopped it first."""
+    and whether a signal (``interrupt``, the handler of SIGINT and SIGTERM) stopped it first."""
     import os
 
     from missionkit.sweep import iter_sweep
@@ -461,8 +469,7 @@ def _sweep_into(
     runs: list[dict[str, Any]] = []
     progress = contextlib.nullcontext() if quiet else out.status("")
     summaries = (target / "summaries.jsonl").open("w", encoding="utf-8")
-    interrupt = _Interrupt()
-    with summaries, progress as status, _on_signals(interrupt):
+    with summaries, progress as status:
         try:
             for summary in iter_sweep(file, seeds, overrides, workers or os.cpu_count() or 1):
                 # the report and the file count the same runs: a signal waits till both have it
@@ -496,17 +503,27 @@ class _Interrupt:
     """A signal handler that stops a sweep between runs (those done are kept and reported)
     by raising KeyboardInterrupt, held back while :meth:`held` keeps a run's record whole
     (a signal reaches Python in the main thread whichever thread the OS gives it to, so
-    masking it there would not hold it)."""
+    masking it there would not hold it). It raises once: a second Ctrl-C would cut short
+    the pool's shutdown, leaving its workers running."""
 
     def __init__(self) -> None:
         self._holding = False
         self._pending = False
+        self._raised = False
 
     def __call__(self, signum: int, frame: object) -> None:
         if self._holding:
             self._pending = True
-            return
+        elif not self._raised:
+            self._raise()
+
+    def _raise(self) -> None:
+        self.disarm()
         raise KeyboardInterrupt
+
+    def disarm(self) -> None:
+        """Raise no more: signals from now on are taken and dropped."""
+        self._raised = True
 
     @contextlib.contextmanager
     def held(self) -> Iterator[None]:
@@ -515,9 +532,9 @@ class _Interrupt:
             yield
         finally:
             self._holding = False
-        if self._pending:
+        if self._pending and not self._raised:
             self._pending = False
-            raise KeyboardInterrupt
+            self._raise()
 
 
 def _print_sweep(doc: dict[str, Any], target: Path) -> None:
@@ -719,16 +736,15 @@ def _print_summary(summary: dict[str, Any], run_dir: Path) -> None:
     out.print(f"run directory: {escape(str(run_dir))}")
 
 
-def _run_with_signals(mission_run: Any, quiet: bool) -> Any:
-    """Run with SIGINT/SIGTERM ending the run cleanly (outcome ``interrupted``, exit 130)."""
-    with _on_signals(lambda signum, frame: mission_run.request_stop()):
-        if quiet:
-            return mission_run.run()
-        from missionkit.display import LiveView, TaskLog
+def _run_viewed(mission_run: Any, quiet: bool) -> Any:
+    """The run, with the live view on a terminal and the task log on a pipe (unless quiet)."""
+    if quiet:
+        return mission_run.run()
+    from missionkit.display import LiveView, TaskLog
 
-        view = LiveView(out, mission_run) if out.is_terminal else TaskLog(out)
-        with view:
-            return mission_run.run(on_step=view)
+    view = LiveView(out, mission_run) if out.is_terminal else TaskLog(out)
+    with view:
+        return mission_run.run(on_step=view)
 
 
 def main() -> None:
@@ -737,4 +753,12 @@ def main() -> None:
         # A file name or a message the terminal cannot encode must not become a traceback.
         if isinstance(stream, io.TextIOWrapper):
             stream.reconfigure(errors="replace")
-    app(prog_name="missionkit")
+    try:
+        app(prog_name="missionkit")
+    finally:
+        # The command is over, its files written: a Ctrl-C pressed again as it exits must
+        # not end it in a traceback (the run and sweep commands take them until here).
+        import signal
+
+        for s in (signal.SIGINT, signal.SIGTERM):
+            signal.signal(s, signal.SIG_IGN)

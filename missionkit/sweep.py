@@ -54,9 +54,11 @@ def _summary(loaded: LoadedMission, seed: int) -> dict[str, Any]:
         return summary
 
 
-def _ignore_sigint() -> None:
-    """Workers leave Ctrl-C to the parent, which stops the sweep between runs."""
+def _ignore_signals() -> None:
+    """Workers leave Ctrl-C and SIGTERM to the parent, which stops the sweep between runs
+    (a worker forked inside the CLI's handlers would otherwise run them too)."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_IGN)
 
 
 def iter_sweep(
@@ -75,7 +77,7 @@ def iter_sweep(
         for s in seeds:
             yield _summary(loaded, s)
         return
-    pool = ProcessPoolExecutor(workers, initializer=_ignore_sigint)
+    pool = ProcessPoolExecutor(workers, initializer=_ignore_signals)
     try:
         futures = [pool.submit(run_seed, path, s, tuple(overrides)) for s in seeds]
         for future in futures:

@@ -442,35 +442,67 @@ def test_abort_condition_aborts_the_mission(write_mission: Any, tmp_path: Path) 
 # --------------------------------------------------------------------------- interruption
 
 
-def interrupt(args: list[str], path: Path, lines: int, signum: int, limit: float = 60) -> bytes:
-    """Run ``args``, send ``signum`` once ``path`` has more than ``lines`` lines, and return
-    its stdout; it must exit 130 without a traceback."""
+def _session(sid: int) -> list[int]:
+    """The processes still alive in session ``sid`` (Linux's /proc)."""
+    alive = []
+    for entry in os.listdir("/proc"):
+        if entry.isdigit():
+            try:
+                if os.getsid(int(entry)) == sid:
+                    alive.append(int(entry))
+            except OSError:  # gone meanwhile, or not ours to ask
+                pass
+    return alive
+
+
+def interrupt(
+    args: list[str], path: Path, lines: int, signum: int, limit: float = 60, times: int = 1
+) -> bytes:
+    """Run ``args``, send ``signum`` (``times`` times, 50 ms apart: a user pressing Ctrl-C
+    again) once ``path`` has more than ``lines`` lines, and return its stdout; it must exit
+    130 without a traceback, leaving no process of its own behind."""
     env = {**os.environ, "OMP_NUM_THREADS": "1"}
-    proc = subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=env)
+    proc = subprocess.Popen(
+        args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=env, start_new_session=True
+    )
     try:
         deadline = time.monotonic() + limit
         while not (path.exists() and len(path.read_bytes().splitlines()) > lines):
             if proc.poll() is not None or time.monotonic() > deadline:
                 pytest.fail(f"no {lines} lines in {path} ({proc.poll()}): {proc.communicate()}")
             time.sleep(0.05)
-        proc.send_signal(signum)
+        for _ in range(times):
+            proc.send_signal(signum)
+            time.sleep(0.05)
         stdout, stderr = proc.communicate(timeout=60)
     finally:
         if proc.poll() is None:
             proc.kill()
             proc.communicate()
+        deadline = time.monotonic() + 5
+        while _session(proc.pid) and time.monotonic() < deadline:
+            time.sleep(0.05)
+        left = _session(proc.pid)
+        for pid in left:
+            os.kill(pid, signal.SIGKILL)
     assert proc.returncode == 130, stderr.decode()
-    assert b"Traceback" not in stdout + stderr
+    assert b"Traceback" not in stdout + stderr and b"Exception ignored" not in stderr
+    assert not left, f"processes left running: {left}"
     return stdout
 
 
 @pytest.mark.parametrize(
-    ("signum", "realtime"),
-    [(signal.SIGINT, False), (signal.SIGTERM, False), (signal.SIGINT, True)],
-    ids=["SIGINT", "SIGTERM", "SIGINT-realtime"],
+    ("signum", "realtime", "times"),
+    [
+        (signal.SIGINT, False, 1),
+        (signal.SIGTERM, False, 1),
+        (signal.SIGINT, True, 1),
+        (signal.SIGINT, False, 3),
+    ],
+    ids=["SIGINT", "SIGTERM", "SIGINT-realtime", "SIGINT-thrice"],
 )
 def test_signal_interrupts_the_run_cleanly(
-    write_mission: Any, tmp_path: Path, signum: int, realtime: bool
+    write_mission: Any, tmp_path: Path, signum: int, realtime: bool, times: int
 ) -> None:
     path = write_mission(
         [
@@ -485,7 +517,7 @@ def test_signal_interrupts_the_run_cleanly(
     args = [sys.executable, "-m", "missionkit", "run", str(path), "--out", str(out), "--quiet"]
     if realtime:
         args.append("--realtime")
-    interrupt(args, out / "telemetry.csv", 3, signum)
+    interrupt(args, out / "telemetry.csv", 3, signum, times=times)
     s = summary(out)
     check_summary_contract(s)
     assert s["outcome"] == "interrupted"

@@ -150,16 +150,20 @@ def test_an_existing_out_directory_is_never_overwritten(write_mission: Any, tmp_
     assert [p.name for p in out.iterdir()] == ["keep.txt"]
 
 
-@pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
+@pytest.mark.parametrize(
+    ("signum", "times"),
+    [(signal.SIGINT, 1), (signal.SIGTERM, 1), (signal.SIGINT, 3)],
+    ids=["SIGINT", "SIGTERM", "SIGINT-thrice"],
+)
 def test_an_interrupted_sweep_keeps_and_reports_the_runs_done(
-    write_mission: Any, tmp_path: Path, signum: int
+    write_mission: Any, tmp_path: Path, signum: int, times: int
 ) -> None:
     path = write_mission(SHORT)
     out = tmp_path / "s"
     args = [sys.executable, "-m", "missionkit", "sweep", str(path), "--seeds", "0-399"]
     args += ["--workers", "2", "--out", str(out), "--quiet", "--format", "json"]
     summaries = out / "summaries.jsonl"
-    stdout = interrupt(args, summaries, 1, signum, limit=120)
+    stdout = interrupt(args, summaries, 1, signum, limit=120, times=times)
     runs = lines(summaries)
     assert 2 <= len(runs) < 400
     assert [r["seed"] for r in runs] == list(range(len(runs)))
@@ -203,5 +207,6 @@ def test_a_signal_waits_until_a_runs_record_is_whole() -> None:
         interrupt(signal.SIGTERM, None)  # no exception here, mid-record
         kept.append("line")
     assert kept == ["run", "line"]
+    interrupt(signal.SIGINT, None)  # and once: another would cut the pool's shutdown short
     with pytest.raises(KeyboardInterrupt):
-        interrupt(signal.SIGINT, None)  # between runs: at once
+        _Interrupt()(signal.SIGINT, None)  # between runs: at once
