@@ -353,6 +353,11 @@ def run(
     raise typer.Exit(result.exit_code)
 
 
+#: The most seeds one sweep takes (~4 days of URIS runs on two cores): a range past it is
+#: a typo, not a sweep, and building its list would exhaust the memory first.
+MAX_SEEDS = 1_000_000
+
+
 def parse_seeds(text: str) -> list[int]:
     """'0-15', '3,7,9', '0-9,100-109': the seeds a sweep runs (ValueError if malformed)."""
     seeds: list[int] = []
@@ -363,6 +368,8 @@ def parse_seeds(text: str) -> list[int]:
         first, last = int(lo), int(hi) if dash else int(lo)
         if last < first:
             raise ValueError(f"'{part.strip()}' is an empty range")
+        if len(seeds) + last - first + 1 > MAX_SEEDS:
+            raise ValueError(f"more than {MAX_SEEDS:,} seeds (up to '{part.strip()}')")
         seeds += range(first, last + 1)
     return list(dict.fromkeys(seeds))
 

@@ -124,6 +124,10 @@ def test_the_json_report_is_the_one_on_disk(write_mission: Any, tmp_path: Path) 
     [
         (("--seeds", "9-1"), "--seeds: '9-1' is an empty range"),
         (
+            ("--seeds", "0-99999999999"),
+            "--seeds: more than 1,000,000 seeds (up to '0-99999999999')",
+        ),
+        (
             ("--focus", "nope"),
             "--focus: the mission has no task 'nope' (its tasks: learn_yaw, hold)",
         ),

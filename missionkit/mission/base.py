@@ -26,6 +26,10 @@ PosInt = Annotated[int, Field(ge=1)]
 Speed = Annotated[float, Field(gt=0, le=10, allow_inf_nan=False)]
 Vec2 = Annotated[list[FiniteFloat], Len(2, 2)]
 Vec3 = Annotated[list[FiniteFloat], Len(3, 3)]
+#: A tank's size (m), up to 10 km: past ~1e154 m its geometry's squares overflow a float.
+Extent = Annotated[float, Field(gt=0, le=10_000, allow_inf_nan=False)]
+#: A water current (m/s, per axis), up to 10 m/s, twice the fastest tidal streams.
+Current = Annotated[list[Annotated[float, Field(ge=-10, le=10, allow_inf_nan=False)]], Len(3, 3)]
 NAME_PATTERN = r"^[A-Za-z_][A-Za-z0-9_]*$"
 
 

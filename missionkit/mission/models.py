@@ -13,7 +13,9 @@ from typing import Annotated, Any, ClassVar, Literal
 from pydantic import Discriminator, Field, Tag
 
 from missionkit.mission.base import (
+    Current,
     Dof,
+    Extent,
     FiniteFloat,
     Name,
     NonNegFloat,
@@ -33,17 +35,17 @@ class CylinderTank(StrictModel):
     """A round tank; the origin is its center at the surface, z points down."""
 
     shape: Literal["cylinder"]
-    diameter: PosFloat = Field(description="Tank diameter (m).")
-    depth: PosFloat = Field(description="Water depth (m).")
+    diameter: Extent = Field(description="Tank diameter (m).")
+    depth: Extent = Field(description="Water depth (m).")
 
 
 class BoxTank(StrictModel):
     """A rectangular tank; the origin is its center at the surface, z points down."""
 
     shape: Literal["box"]
-    length: PosFloat = Field(description="Extent along x (m).")
-    width: PosFloat = Field(description="Extent along y (m).")
-    depth: PosFloat = Field(description="Water depth (m).")
+    length: Extent = Field(description="Extent along x (m).")
+    width: Extent = Field(description="Extent along y (m).")
+    depth: Extent = Field(description="Water depth (m).")
 
 
 Tank = Annotated[CylinderTank | BoxTank, Field(discriminator="shape")]
@@ -133,7 +135,7 @@ class World(StrictModel):
     tank: Tank
     target: Target
     vehicle: VehicleStart = Field(VehicleStart())
-    current: Vec3 = Field([0.0, 0.0, 0.0], description="Water current (m/s, tank frame).")
+    current: Current = Field([0.0, 0.0, 0.0], description="Water current (m/s, tank frame).")
     hold_depth: PosFloat | None = Field(
         None, description="Depth (m) the low-level depth controller holds; None: heave is free."
     )
