@@ -646,11 +646,21 @@ def compare(
 
     sweeps = [_read_sweep(d) for d in (first, second)]
     focus = focus or sweeps[0][0].get("focus")
+    tasks = {t["name"] for _, runs in sweeps for r in runs for t in r["tasks"]}
+    if focus is not None and focus not in tasks:
+        shown = ", ".join(sorted(tasks))
+        print_plain(f"--focus: neither sweep's runs have a task '{focus}' (theirs: {shown})", err)
+        raise typer.Exit(EXIT_INVALID)
     table = Table(box=box.SIMPLE_HEAD, title_justify="left")
     table.title = f"A {first} ({len(sweeps[0][1])} runs)  B {second} ({len(sweeps[1][1])} runs)"
     for name in ("measure", "A", "B", "B - A (95% interval)", "the seeds both ran"):
         table.add_column(name, overflow="fold")
-    for row in compare_runs(sweeps[0][1], sweeps[1][1], focus):
+    try:
+        rows = compare_runs(sweeps[0][1], sweeps[1][1], focus)
+    except (AttributeError, KeyError, TypeError, ValueError):  # summaries edited by hand
+        print_plain(f"{first} or {second}: runs that missionkit sweep did not write", err)
+        raise typer.Exit(EXIT_INVALID) from None
+    for row in rows:
         table.add_row(*(escape(cell) for cell in row))
     out.print(table)
 
@@ -666,10 +676,21 @@ def _read_sweep(directory: Path) -> tuple[dict[str, Any], list[dict[str, Any]]]:
     except (OSError, UnicodeDecodeError, ValueError) as e:
         print_plain(f"{directory}: cannot read the sweep: {e}", err)
         raise typer.Exit(EXIT_INVALID) from None
-    if not isinstance(report, dict) or not runs:
+    if not isinstance(report, dict) or not runs or not all(map(_is_summary, runs)):
         print_plain(f"{directory}: not a sweep written by missionkit sweep", err)
         raise typer.Exit(EXIT_INVALID)
     return report, runs
+
+
+def _is_summary(run: Any) -> bool:
+    """Whether ``run`` has the parts of a run's summary that a sweep's report reads."""
+    keys = ("seed", "outcome", "tasks", "learning", "safety")
+    return (
+        isinstance(run, dict)
+        and all(k in run for k in keys)
+        and isinstance(run["tasks"], list)
+        and all(isinstance(t, dict) and "name" in t for t in run["tasks"])
+    )
 
 
 def _print_events(path: Path) -> None:
@@ -684,7 +705,12 @@ def _print_events(path: Path) -> None:
     except (OSError, ValueError) as e:  # unreadable, or not UTF-8
         print_plain(f"{path}: cannot read: {e}", err)
         raise typer.Exit(EXIT_INVALID) from None
-    out.print(events_timeline(events))
+    try:
+        timeline = events_timeline(events)
+    except (AttributeError, KeyError, TypeError, ValueError):
+        print_plain(f"{path}: not the events of a run of missionkit", err)
+        raise typer.Exit(EXIT_INVALID) from None
+    out.print(timeline)
 
 
 def _print_policies(run_dir: Path) -> None:

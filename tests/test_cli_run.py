@@ -280,6 +280,9 @@ def test_show_events_tells_the_run_as_a_timeline(write_mission: Any, tmp_path: P
     events = out / "events.jsonl"
     events.write_text(events.read_text() + '{"t": 9.9, "event": "task_')
     assert invoke("show", out, "--events")[0] == 0
+    events.write_text('{"event": "task_start"}\n')  # not a run's: it is named, not the summary
+    code, output = invoke("show", out, "--events")
+    assert code == 2 and f"{events}: not the events of a run of missionkit" in output
     events.unlink()
     code, output = invoke("show", out, "--events")
     assert code == 2 and "no events" in output

@@ -196,6 +196,41 @@ def test_two_sweeps_side_by_side(write_mission: Any, tmp_path: Path) -> None:
     assert "within noise" in text and "differs" not in text  # 2 and 3 runs say little
     code, output = invoke("compare", tmp_path / "a", tmp_path)
     assert code == 2 and "no report.json: not a sweep directory" in output
+    code, output = invoke("compare", tmp_path / "a", tmp_path / "b", "--focus", "nope")
+    assert code == 2
+    assert "--focus: neither sweep's runs have a task 'nope' (theirs: hold, learn_yaw)" in output
+
+
+NOT_A_SWEEP = "{b}: not a sweep written by missionkit sweep"
+
+
+@pytest.mark.parametrize(
+    ("line", "message"),
+    [
+        ('{"seed": 1}', NOT_A_SWEEP),
+        ("[1]", NOT_A_SWEEP),
+        (
+            '{"seed": 1, "outcome": "success", "tasks": [3], "learning": {}, "safety": {}}',
+            NOT_A_SWEEP,
+        ),
+        (
+            '{"seed": 1, "outcome": "success", "tasks": [], "learning": [], "safety": {}}',
+            "{a} or {b}: runs that missionkit sweep did not write",
+        ),
+    ],
+)
+def test_compare_of_summaries_it_did_not_write_exits_2(
+    write_mission: Any, tmp_path: Path, line: str, message: str
+) -> None:
+    code, _ = invoke("sweep", write_mission(SHORT), "--seeds", "0", "--out", tmp_path / "a")
+    assert code == 0
+    forged = tmp_path / "b"
+    forged.mkdir()
+    (forged / "report.json").write_text("{}")
+    (forged / "summaries.jsonl").write_text(line + "\n")
+    code, output = invoke("compare", tmp_path / "a", forged)
+    assert code == 2
+    assert message.format(a=tmp_path / "a", b=forged) in output
 
 
 def test_a_signal_waits_until_a_runs_record_is_whole() -> None:
