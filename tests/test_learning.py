@@ -457,6 +457,9 @@ def test_load_rejects_other_files(tmp_path: Path) -> None:
     (tmp_path / "cut.pt").write_bytes(good.read_bytes()[:200])
     with pytest.raises(ValueError, match="not a SONQL checkpoint"):
         SONQL.load(tmp_path / "cut.pt")
+    (tmp_path / "empty.pt").write_bytes(b"")
+    with pytest.raises(ValueError, match=r"empty.pt: cannot be read \(it ends too soon\)"):
+        SONQL.load(tmp_path / "empty.pt")
 
 
 def test_load_under_new_settings_keeps_the_network_and_takes_the_rest(tmp_path: Path) -> None:

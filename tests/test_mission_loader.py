@@ -410,6 +410,7 @@ def test_override_moves_a_cross_check_to_the_option() -> None:
             "tasks is a list of 5: expected an index 0..4, got '9'",
         ),
         ("tasks.first.timeout=3", 7, "tasks.first", "expected an index 0..4, got 'first'"),
+        ("tasks[-1].timeout=3", 7, "tasks.-1", "expected an index 0..4, got '-1'"),
         ("name.x=1", 6, "name.x", "cannot set 'x': name is not a mapping or a list"),
         ("timeout", 1, "", "expected PATH=VALUE"),
         ("tasks..timeout=3", 7, "tasks..timeout", "empty name"),

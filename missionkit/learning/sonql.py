@@ -555,7 +555,8 @@ class SONQL:
         try:
             obj = torch.load(Path(path), map_location="cpu", weights_only=True)
         except (OSError, EOFError) as e:
-            raise ValueError(f"{path}: cannot be read ({e})") from e
+            why = str(e) or ("it ends too soon" if isinstance(e, EOFError) else type(e).__name__)
+            raise ValueError(f"{path}: cannot be read ({why})") from e
         except Exception as e:  # pickle, zip and torch errors: whatever a foreign file raises
             raise ValueError(f"{path}: not a SONQL checkpoint ({type(e).__name__})") from e
         if not isinstance(obj, dict) or obj.get("format") != CHECKPOINT_FORMAT:

@@ -348,8 +348,8 @@ class _Override:
     source: SourceMap
 
 
-_INDEXED = re.compile(r"([^\[\]]+)((?:\[\d+\])+)")  # tasks[1][0]: a name, then indices
-_INDEX = re.compile(r"\[(\d+)\]")
+_INDEXED = re.compile(r"([^\[\]]+)((?:\[-?\d+\])+)")  # tasks[1][0]: a name, then indices
+_INDEX = re.compile(r"\[(-?\d+)\]")
 
 
 def _parse_override(text: str) -> _Override:
