@@ -265,6 +265,8 @@ def test_validate_warns_of_a_current_just_where_the_vehicle_stops_holding(name: 
     holding = (-lin + math.sqrt(lin * lin + 4 * quad * limit)) / (2 * quad)  # drag = limit
     # Facing the current is the best heading of both (ODIN's diagonal gets two thrusters).
     assert profile.current_margin(holding) == pytest.approx(1.0, rel=1e-6)
+    with np.errstate(over="raise", divide="raise", invalid="raise"):  # no numpy warning
+        assert profile.current_margin(1e-300) > 1e100
     mission = Path(__file__).resolve().parent.parent / "missions" / f"{name}_follow.yaml"
     for speed, holds in ((0.9 * holding, True), (1.1 * holding, False)):
         # Along the pool's y: the ODIN mission's pool is longer than wide in x.

@@ -209,7 +209,8 @@ class VehicleProfile(StrictModel):
             drag[k] = (lin.get(d, 0.0) + quad.get(d, 0.0) * np.abs(rel)) * rel
         load, reachable = self._thrust_load(drag)
         best = load[reachable].min(initial=math.inf)
-        return math.inf if best == 0.0 else float(1.0 / best)
+        with np.errstate(divide="ignore", over="ignore"):  # a current too weak to tell: inf
+            return float(1.0 / best)
 
     def problems(self) -> list[Problem]:
         """Cross-field checks, each at its own path (run by the loader)."""
