@@ -616,6 +616,14 @@ def show(
         raise typer.Exit(EXIT_INVALID) from None
     try:
         if isinstance(summary, dict) and "report" in summary:
+            if with_events or with_policy:
+                option = "--events" if with_events else "--policy"
+                print_plain(
+                    f"{option}: {path.parent} is a sweep, which keeps its runs' summaries "
+                    "only (the command its report gives replays a run, with its files)",
+                    err,
+                )
+                raise typer.Exit(EXIT_INVALID)
             _print_sweep(summary, path.parent)
         else:
             if with_events:

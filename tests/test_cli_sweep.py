@@ -105,6 +105,9 @@ def test_failing_seeds_exit_1_and_say_how_to_run_them_again(
     code, shown = invoke("show", out)
     assert code == 0
     assert shown.replace(str(out), "") == output.replace(str(out), "")
+    for option in ("--events", "--policy"):  # a run's, not kept by a sweep: said, not skipped
+        code, shown = invoke("show", out, option)
+        assert code == 2 and f"{option}: {out} is a sweep" in shown
 
 
 def test_the_json_report_is_the_one_on_disk(write_mission: Any, tmp_path: Path) -> None:
