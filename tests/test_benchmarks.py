@@ -30,3 +30,33 @@ def test_bench_runner_runs_and_breaks_a_step_down() -> None:
     components = entry["breakdown"]["components"]
     assert "  SONQL._sweep" in components and "5 vehicle: Vehicle.step" in components
     assert result["learner"]["sweep_us"] > 0
+
+
+def test_far_states_reads_the_learner_as_its_task_left_it(tmp_path: Path) -> None:
+    """What it prints of a seed is the checkpoint of the same mission cut after learn_x."""
+    import yaml
+
+    from missionkit.learning import SONQL
+    from missionkit.mission.loader import load_mission
+    from missionkit.runner import RunOptions, run_mission
+
+    mission = ROOT / "missions" / "uris_follow.yaml"
+    data = yaml.safe_load(mission.read_text())
+    data["tasks"] = data["tasks"][:2]  # learn_yaw, learn_x
+    cut = tmp_path / "cut.yaml"
+    cut.write_text(yaml.safe_dump(data))
+    run_mission(load_mission(cut), RunOptions(seed=3, out=tmp_path / "run"))
+    x = SONQL.load(tmp_path / "run" / "weights" / "target_following.x.pt")
+    greedy = " ".join(f"{x.greedy_action([p, 0.0]):+.1f}" for p in (0.6, 0.8, 1.0))
+    top = float(x.database.states[:, 0].max())
+    done = subprocess.run(
+        [sys.executable, str(ROOT / "benchmarks" / "far_states.py"), "--seeds", "3"],
+        capture_output=True,
+        text=True,
+        timeout=300,
+        cwd=ROOT,
+    )
+    assert done.returncode == 0, done.stderr
+    expected = f"seed 3: largest sample {top:+.2f}, greedy at (0.6, 0.8, 1.0): {greedy}"
+    assert expected in done.stdout
+    assert "target_following.x after learn_x, 1 seeds:" in done.stdout
