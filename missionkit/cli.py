@@ -360,7 +360,7 @@ MAX_SEEDS = 1_000_000
 
 def parse_seeds(text: str) -> list[int]:
     """'0-15', '3,7,9', '0-9,100-109': the seeds a sweep runs (ValueError if malformed)."""
-    seeds: list[int] = []
+    seeds: dict[int, None] = {}  # in order, each once
     for part in text.split(","):
         lo, dash, hi = part.strip().partition("-")
         if not lo.isdigit() or (dash and not hi.isdigit()):
@@ -368,10 +368,10 @@ def parse_seeds(text: str) -> list[int]:
         first, last = int(lo), int(hi) if dash else int(lo)
         if last < first:
             raise ValueError(f"'{part.strip()}' is an empty range")
-        if len(seeds) + last - first + 1 > MAX_SEEDS:
+        if last - first + 1 > MAX_SEEDS or len(seeds.keys() | range(first, last + 1)) > MAX_SEEDS:
             raise ValueError(f"more than {MAX_SEEDS:,} seeds (up to '{part.strip()}')")
-        seeds += range(first, last + 1)
-    return list(dict.fromkeys(seeds))
+        seeds.update(dict.fromkeys(range(first, last + 1)))
+    return list(seeds)
 
 
 @app.command()
@@ -470,6 +470,7 @@ def _sweep_into(
     """The summaries of the sweep's runs, each appended to ``summaries.jsonl`` as it comes,
     and whether a signal (``interrupt``, the handler of SIGINT and SIGTERM) stopped it first."""
     import os
+    from concurrent.futures.process import BrokenProcessPool
 
     from missionkit.sweep import iter_sweep
 
@@ -488,6 +489,9 @@ def _sweep_into(
                     bad = sum(r["outcome"] != "success" for r in runs)
                     status.update(f"{len(runs)}/{len(seeds)} seeds run, {bad} did not succeed")
         except KeyboardInterrupt:
+            return runs, True
+        except BrokenProcessPool as e:  # a worker killed (out of memory, kill -9): cut short
+            print_plain(f"the sweep stopped after {len(runs)} runs: {e}", err)
             return runs, True
     return runs, False
 
@@ -653,12 +657,12 @@ def compare(
     from missionkit.sweep import compare as compare_runs
 
     sweeps = [_read_sweep(d) for d in (first, second)]
-    focus = focus or sweeps[0][0].get("focus")
     tasks = {t["name"] for _, runs in sweeps for r in runs for t in r["tasks"]}
     if focus is not None and focus not in tasks:
         shown = ", ".join(sorted(tasks))
         print_plain(f"--focus: neither sweep's runs have a task '{focus}' (theirs: {shown})", err)
         raise typer.Exit(EXIT_INVALID)
+    focus = focus or sweeps[0][0].get("focus")  # the sweep's own, reached by its runs or not
     table = Table(box=box.SIMPLE_HEAD, title_justify="left")
     table.title = f"A {first} ({len(sweeps[0][1])} runs)  B {second} ({len(sweeps[1][1])} runs)"
     for name in ("measure", "A", "B", "B - A (95% interval)", "the seeds both ran"):
@@ -684,7 +688,12 @@ def _read_sweep(directory: Path) -> tuple[dict[str, Any], list[dict[str, Any]]]:
     except (OSError, UnicodeDecodeError, ValueError) as e:
         print_plain(f"{directory}: cannot read the sweep: {e}", err)
         raise typer.Exit(EXIT_INVALID) from None
-    if not isinstance(report, dict) or not runs or not all(map(_is_summary, runs)):
+    if (
+        not isinstance(report, dict)
+        or not isinstance(report.get("focus"), str | None)
+        or not runs
+        or not all(map(_is_summary, runs))
+    ):
         print_plain(f"{directory}: not a sweep written by missionkit sweep", err)
         raise typer.Exit(EXIT_INVALID)
     return report, runs

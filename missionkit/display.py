@@ -200,6 +200,8 @@ def summary_table(summary: dict[str, Any]) -> Group:
         f"min wall distance {_fmt(safety['min_wall_distance_m'], '.3f')} m, "
         f"collisions {safety['collisions']}"
     )
+    if summary.get("error"):
+        return Group(title, tasks, learn, foot, Text(f"the run crashed: {summary['error']}", "red"))
     return Group(title, tasks, learn, foot)
 
 

@@ -553,11 +553,11 @@ class MissionRun:
         # recording it must not hide the error itself (the events file may be what failed)
         with contextlib.suppress(Exception):
             if self.task is not None and len(self.task_results) < len(self.tasks_run):
-                if self.error is None:
+                if isinstance(error, KeyboardInterrupt):
                     self._end_task(self.task, TaskEnd("interrupted", "interrupted"))
                 else:
                     self._end_task(self.task, TaskEnd("failure", f"the run crashed: {self.error}"))
-            elif self.error is not None:
+            elif not isinstance(error, KeyboardInterrupt):
                 self._event("crash", error=self.error)
 
     def _run_task(self, task: ActiveTask, on_step: Callable[[MissionRun], None] | None) -> TaskEnd:

@@ -55,10 +55,11 @@ def _summary(loaded: LoadedMission, seed: int) -> dict[str, Any]:
 
 
 def _ignore_signals() -> None:
-    """Workers leave Ctrl-C and SIGTERM to the parent, which stops the sweep between runs
-    (a worker forked inside the CLI's handlers would otherwise run them too)."""
+    """Workers leave Ctrl-C to the parent, which stops the sweep between runs; SIGTERM ends
+    them at once, as the pool's ``terminate()`` of a broken pool needs (not the handler of
+    the CLI they were forked inside of)."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
-    signal.signal(signal.SIGTERM, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
 
 
 def iter_sweep(

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import copy
 import itertools
 import json
@@ -477,10 +478,20 @@ def interrupt(
         for _ in range(times):
             proc.send_signal(signum)
             time.sleep(0.05)
-        stdout, stderr = proc.communicate(timeout=60)
+        try:
+            stdout, stderr = proc.communicate(timeout=60)
+        except subprocess.TimeoutExpired:  # hung, or its workers hold the pipes: killed below
+            with contextlib.suppress(ProcessLookupError):
+                os.killpg(proc.pid, signal.SIGKILL)
+            for pid in _session(proc.pid):
+                os.kill(pid, signal.SIGKILL)
+            proc.communicate()
+            pytest.fail(f"{args[3]} did not end within 60 s of the signal")
     finally:
         if proc.poll() is None:
-            proc.kill()
+            # the whole session: workers left behind would hold its pipes open forever
+            with contextlib.suppress(ProcessLookupError):
+                os.killpg(proc.pid, signal.SIGKILL)
             proc.communicate()
         deadline = time.monotonic() + 5
         while _session(proc.pid) and time.monotonic() < deadline:

@@ -3,14 +3,17 @@
 from __future__ import annotations
 
 import json
+import os
 import signal
 import statistics
+import subprocess
 import sys
+import time
 from pathlib import Path
 from typing import Any
 
 import pytest
-from test_cli_run import interrupt, invoke
+from test_cli_run import _session, interrupt, invoke
 from typer.testing import CliRunner
 
 from missionkit.cli import app, parse_seeds
@@ -40,7 +43,13 @@ def without_wall_times(summary: dict[str, Any]) -> dict[str, Any]:
 
 @pytest.mark.parametrize(
     ("text", "seeds"),
-    [("7", [7]), ("0-3", [0, 1, 2, 3]), ("3,1, 2", [3, 1, 2]), ("0-1,5-6,1", [0, 1, 5, 6])],
+    [
+        ("7", [7]),
+        ("0-3", [0, 1, 2, 3]),
+        ("3,1, 2", [3, 1, 2]),
+        ("0-1,5-6,1", [0, 1, 5, 6]),
+        ("0-999999,5", list(range(1_000_000))),  # a million, each once: not over the cap
+    ],
 )
 def test_seeds_are_numbers_lists_and_ranges(text: str, seeds: list[int]) -> None:
     assert parse_seeds(text) == seeds
@@ -130,6 +139,7 @@ def test_the_json_report_is_the_one_on_disk(write_mission: Any, tmp_path: Path) 
             ("--seeds", "0-99999999999"),
             "--seeds: more than 1,000,000 seeds (up to '0-99999999999')",
         ),
+        (("--seeds", "0-999999,1000000"), "--seeds: more than 1,000,000 seeds (up to '1000000')"),
         (
             ("--focus", "nope"),
             "--focus: the mission has no task 'nope' (its tasks: learn_yaw, hold)",
@@ -179,6 +189,36 @@ def test_an_interrupted_sweep_keeps_and_reports_the_runs_done(
     assert doc["report"]["missions that succeed"] == share(len(runs), len(runs))
 
 
+def test_a_worker_killed_stops_the_sweep_with_the_runs_done_kept(
+    write_mission: Any, tmp_path: Path
+) -> None:
+    """A worker the system kills (out of memory, kill -9) breaks the pool: the sweep stops
+    as an interruption does, its runs reported, without a traceback or a wait."""
+    out = tmp_path / "s"
+    args = [sys.executable, "-m", "missionkit", "sweep", str(write_mission(SHORT))]
+    args += ["--seeds", "0-399", "--workers", "2", "--out", str(out), "--quiet", "--format", "json"]
+    proc = subprocess.Popen(
+        args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, start_new_session=True
+    )
+    try:
+        deadline = time.monotonic() + 120
+        while not ((out / "summaries.jsonl").exists() and lines(out / "summaries.jsonl")):
+            assert proc.poll() is None and time.monotonic() < deadline, proc.communicate()
+            time.sleep(0.05)
+        for pid in _session(proc.pid):
+            if pid != proc.pid:
+                os.kill(pid, signal.SIGKILL)
+        stdout, stderr = proc.communicate(timeout=60)
+    finally:
+        for pid in _session(proc.pid):
+            os.kill(pid, signal.SIGKILL)
+    assert proc.returncode == 130, stderr.decode()
+    assert b"Traceback" not in stderr and b"the sweep stopped after" in stderr
+    doc = json.loads(stdout)
+    assert doc["interrupted"] is True
+    assert doc["seeds"] == [r["seed"] for r in lines(out / "summaries.jsonl")]
+
+
 def test_a_sweep_shows_the_missions_warnings(write_mission: Any, tmp_path: Path) -> None:
     # In SHORT's "hold" X acts greedily, and no task learns it.
     code, output = invoke("sweep", write_mission(SHORT), "--seeds", "0", "--out", tmp_path / "s")
@@ -199,6 +239,10 @@ def test_two_sweeps_side_by_side(write_mission: Any, tmp_path: Path) -> None:
     assert "within noise" in text and "differs" not in text  # 2 and 3 runs say little
     code, output = invoke("compare", tmp_path / "a", tmp_path)
     assert code == 2 and "no report.json: not a sweep directory" in output
+    # a report's focus that no run reached is no error (a sweep whose runs all stopped sooner)
+    report = json.loads((tmp_path / "b" / "report.json").read_text())
+    (tmp_path / "b" / "report.json").write_text(json.dumps({**report, "focus": "later"}))
+    assert invoke("compare", tmp_path / "b", tmp_path / "a")[0] == 0
     code, output = invoke("compare", tmp_path / "a", tmp_path / "b", "--focus", "nope")
     assert code == 2
     assert "--focus: neither sweep's runs have a task 'nope' (theirs: hold, learn_yaw)" in output
@@ -211,6 +255,7 @@ NOT_A_SWEEP = "{b}: not a sweep written by missionkit sweep"
     ("line", "message"),
     [
         ('{"seed": 1}', NOT_A_SWEEP),
+        ("report focus", NOT_A_SWEEP),
         ("[1]", NOT_A_SWEEP),
         (
             '{"seed": 1, "outcome": "success", "tasks": [3], "learning": {}, "safety": {}}',
@@ -229,7 +274,11 @@ def test_compare_of_summaries_it_did_not_write_exits_2(
     assert code == 0
     forged = tmp_path / "b"
     forged.mkdir()
-    (forged / "report.json").write_text("{}")
+    if line == "report focus":  # good runs, a report edited by hand
+        (forged / "report.json").write_text('{"focus": ["hold"]}')
+        line = (tmp_path / "a" / "summaries.jsonl").read_text().strip()
+    else:
+        (forged / "report.json").write_text("{}")
     (forged / "summaries.jsonl").write_text(line + "\n")
     code, output = invoke("compare", tmp_path / "a", forged)
     assert code == 2
@@ -249,6 +298,9 @@ def test_a_signal_waits_until_a_runs_record_is_whole() -> None:
         interrupt(signal.SIGTERM, None)  # no exception here, mid-record
         kept.append("line")
     assert kept == ["run", "line"]
-    interrupt(signal.SIGINT, None)  # and once: another would cut the pool's shutdown short
+    try:
+        interrupt(signal.SIGINT, None)  # and once: another would cut the pool's shutdown short
+    except KeyboardInterrupt:
+        pytest.fail("a second signal raised again")
     with pytest.raises(KeyboardInterrupt):
         _Interrupt()(signal.SIGINT, None)  # between runs: at once

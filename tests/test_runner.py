@@ -934,7 +934,11 @@ def test_a_crash_between_tasks_is_recorded(
     assert events[-1]["error"] == "RuntimeError: boom"
     console = Console(record=True, width=200)
     console.print(events_timeline(events))
-    assert "the run crashed between tasks: RuntimeError: boom" in console.export_text()
+    console.print(summary_table(s))  # what `show` prints of it says so too
+    text = console.export_text()
+    assert "the run crashed between tasks: RuntimeError: boom" in text
+    assert "the run crashed: RuntimeError: boom" in text
+    assert text.count("RuntimeError: boom") == 2
 
 
 def test_files_that_cannot_be_written_do_not_hide_one_another(
