@@ -18,7 +18,7 @@ import statistics
 from pathlib import Path
 
 from missionkit.cli import parse_seeds
-from missionkit.mission.loader import load_mission
+from missionkit.mission.loader import LoadedMission, load_mission
 from missionkit.runner import MissionRun, RunOptions
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -26,30 +26,31 @@ ROOT = Path(__file__).resolve().parent.parent
 PROBES = (0.6, 0.8, 1.0)
 
 
-def after_task(mission: Path, seed: int, dof: str, task: str) -> tuple[float, list[float]]:
+def after_task(loaded: LoadedMission, seed: int, dof: str, task: str) -> tuple[float, list[float]]:
     """(largest first state value among the DOF's samples, greedy action at each probe)
-    once ``task`` has ended in the run of ``seed``."""
-    loaded = load_mission(mission)
-    names = [t.name for t in loaded.mission.tasks]
-    if task not in names[:-1]:
-        raise SystemExit(f"--after: no task '{task}' with one after it (tasks: {names})")
-    following = names[names.index(task) + 1]  # reached once the task has succeeded
+    as ``task`` leaves the DOF, the first time it succeeds in the run of ``seed``."""
+    if task not in [t.name for t in loaded.mission.tasks]:
+        raise SystemExit(f"--after: the mission has no task '{task}'")
     run = MissionRun(loaded, RunOptions(seed=seed))
-    seen: dict[str, tuple[float, list[float]]] = {}
+    seen: list[tuple[float, list[float]]] = []
 
     def on_step(r: MissionRun) -> None:
-        if r.task is not None and r.task.name == following and not seen:
+        # called once more as a task ends, before the next starts: its record is complete
+        ended = r.task is not None and len(r.task_results) == len(r.tasks_run)
+        if ended and r.task_results[-1]["name"] == task and not seen:
+            if r.task_results[-1]["outcome"] != "success":
+                return
             learner = r.layer.unit(dof).learner
             states = learner.database.states
             rest = [0.0] * (states.shape[1] - 1)
             greedy = [learner.greedy_action([p, *rest]) for p in PROBES]
-            seen["x"] = (float(states[:, 0].max()) if len(states) else float("nan"), greedy)
+            seen.append((float(states[:, 0].max()) if len(states) else float("nan"), greedy))
             r.request_stop()
 
     run.run(on_step)
     if not seen:
-        raise SystemExit(f"seed {seed}: the run never ended task '{task}'")
-    return seen["x"]
+        raise SystemExit(f"seed {seed}: task '{task}' never succeeded")
+    return seen[0]
 
 
 def main() -> None:
@@ -60,9 +61,10 @@ def main() -> None:
     parser.add_argument("--after", default="learn_x", help="the task after which to read it")
     args = parser.parse_args()
     seeds = parse_seeds(args.seeds)
+    loaded = load_mission(args.mission)
     largest, weak = [], {p: 0 for p in PROBES}
     for seed in seeds:
-        top, greedy = after_task(args.mission, seed, args.dof, args.after)
+        top, greedy = after_task(loaded, seed, args.dof, args.after)
         largest.append(top)
         for p, a in zip(PROBES, greedy, strict=True):
             weak[p] += a < 0.5

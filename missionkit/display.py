@@ -250,18 +250,31 @@ def events_timeline(events: list[dict[str, Any]]) -> Table:
     return table
 
 
-#: The values of a DOF's first state variable the policy view shows, a row each.
+#: The values of a DOF's first state variable the policy view shows, a row each, when its
+#: samples lie in [-1, 1] (the camera's coding); else as many rows across their span.
 POLICY_ROWS = tuple(i / 4 for i in range(-4, 5))
+
+
+def policy_rows(values: Sequence[float]) -> tuple[float, ...]:
+    """Where the policy view reads a DOF whose samples have these first state values."""
+    lo, hi = min(values, default=-1.0), max(values, default=1.0)
+    if lo >= -1.0 and hi <= 1.0:
+        return POLICY_ROWS
+    step = (hi - lo) / (len(POLICY_ROWS) - 1)
+    return tuple(lo + i * step for i in range(len(POLICY_ROWS)))
 
 
 def policy_table(ref: str, learner: SONQL, names: Sequence[str]) -> Table:
     """What a learned DOF does after its run: the greedy action and its Q over the first
-    state variable (the others at 0), beside how many of its samples lie in each row's
-    band. An action where it holds no sample is the network's extrapolation, not something
-    it learned (URIS's X reversing with the target far, README "What still fails")."""
+    state variable (the others at 0), beside how many of its samples lie nearest each row.
+    An action where it holds no sample is the network's extrapolation, not something it
+    learned (URIS's X reversing with the target far, README "What still fails")."""
     db = learner.database
     states = db.states.tolist()
-    half = (POLICY_ROWS[1] - POLICY_ROWS[0]) / 2
+    rows = policy_rows([s[0] for s in states])
+    near = [0] * len(rows)
+    for s in states:
+        near[min(range(len(rows)), key=lambda i: abs(rows[i] - s[0]))] += 1
     spans = ", ".join(
         f"{name} {min(col):+.2f}..{max(col):+.2f}"
         for name, col in zip(names, zip(*states, strict=True), strict=False)
@@ -279,14 +292,13 @@ def policy_table(ref: str, learner: SONQL, names: Sequence[str]) -> Table:
     )
     for col in (names[0], "greedy action", "Q", "samples"):
         table.add_column(col, justify="right")
-    for v in POLICY_ROWS:
+    for v, n in zip(rows, near, strict=True):
         state = [v] + [0.0] * (len(names) - 1)
-        near = sum(1 for s in states if -half <= s[0] - v < half)
         q = float(learner.q_values(state).max())
         table.add_row(
             f"{v:+.2f}",
             f"{learner.greedy_action(state):+.1f}",
             f"{q:.2f}",
-            str(near) if near else Text("0", style="dim"),
+            str(n) if n else Text("0", style="dim"),
         )
     return table

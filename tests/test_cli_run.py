@@ -8,6 +8,7 @@ import itertools
 import json
 import math
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -310,8 +311,7 @@ def test_show_policy_tells_what_each_learned_dof_does(write_mission: Any, tmp_pa
         greedy, q, samples = rows[f"{v:+.2f}"]
         assert greedy == f"{yaw.greedy_action([v, 0.0]):+.1f}"
         assert float(q) == pytest.approx(float(yaw.q_values([v, 0.0]).max()), abs=0.006)
-        d = states[:, 0] - v
-        assert int(samples) == int(np.sum((d >= -0.125) & (d < 0.125)))
+        assert int(samples) == int(np.sum(np.abs(states[:, 0] - v) < 0.125))  # nearest row
     assert sum(int(r[2]) for r in rows.values()) == len(yaw.database) > 0
     # the state's names come from the run's mission, and where its samples are
     lo, hi = states[:, 0].min(), states[:, 0].max()
@@ -325,6 +325,26 @@ def test_show_policy_tells_what_each_learned_dof_does(write_mission: Any, tmp_pa
         f.unlink()
     code, output = invoke("show", out, "--policy")
     assert code == 2 and "no checkpoints" in output
+
+
+def test_the_policy_view_reads_a_state_outside_the_cameras_coding_across_its_samples() -> None:
+    """A state of positions (m), not [-1, 1]: the rows span where the samples are, and every
+    sample is counted in its nearest row."""
+    from rich.console import Console
+
+    from missionkit.display import policy_table
+    from missionkit.learning import SONQL
+
+    learner = SONQL.from_settings(state_dim=2, seed=1)
+    xs = [2.0 + k / 10 for k in range(11)]
+    for k, x in enumerate(xs):
+        learner.observe([x, 0.0], (-1) ** k * 0.5, 0.0, [x, 0.0])
+    console = Console(record=True, width=120)
+    console.print(policy_table("nav.x", learner, ["x", "u"]))
+    rows = [line.split() for line in console.export_text().splitlines()]
+    rows = [r for r in rows if len(r) == 4 and re.fullmatch(r"[+-]\d+\.\d\d", r[0])]
+    assert [r[0] for r in rows] == [f"{2.0 + i / 8:+.2f}" for i in range(9)]
+    assert sum(int(r[3]) for r in rows) == len(learner.database) == len(xs)
 
 
 @pytest.mark.parametrize(
