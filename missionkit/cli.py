@@ -368,9 +368,10 @@ def parse_seeds(text: str) -> list[int]:
         first, last = int(lo), int(hi) if dash else int(lo)
         if last < first:
             raise ValueError(f"'{part.strip()}' is an empty range")
-        if last - first + 1 > MAX_SEEDS or len(seeds.keys() | range(first, last + 1)) > MAX_SEEDS:
+        if last - first + 1 <= MAX_SEEDS:  # checked before building it
+            seeds.update(dict.fromkeys(range(first, last + 1)))
+        if last - first + 1 > MAX_SEEDS or len(seeds) > MAX_SEEDS:
             raise ValueError(f"more than {MAX_SEEDS:,} seeds (up to '{part.strip()}')")
-        seeds.update(dict.fromkeys(range(first, last + 1)))
     return list(seeds)
 
 

@@ -466,7 +466,7 @@ def test_abort_condition_aborts_the_mission(write_mission: Any, tmp_path: Path) 
 # --------------------------------------------------------------------------- interruption
 
 
-def _session(sid: int) -> list[int]:
+def session_processes(sid: int) -> list[int]:
     """The processes still alive in session ``sid`` (Linux's /proc)."""
     alive = []
     for entry in os.listdir("/proc"):
@@ -503,7 +503,7 @@ def interrupt(
         except subprocess.TimeoutExpired:  # hung, or its workers hold the pipes: killed below
             with contextlib.suppress(ProcessLookupError):
                 os.killpg(proc.pid, signal.SIGKILL)
-            for pid in _session(proc.pid):
+            for pid in session_processes(proc.pid):
                 os.kill(pid, signal.SIGKILL)
             proc.communicate()
             pytest.fail(f"{args[3]} did not end within 60 s of the signal")
@@ -514,9 +514,9 @@ def interrupt(
                 os.killpg(proc.pid, signal.SIGKILL)
             proc.communicate()
         deadline = time.monotonic() + 5
-        while _session(proc.pid) and time.monotonic() < deadline:
+        while session_processes(proc.pid) and time.monotonic() < deadline:
             time.sleep(0.05)
-        left = _session(proc.pid)
+        left = session_processes(proc.pid)
         for pid in left:
             os.kill(pid, signal.SIGKILL)
     assert proc.returncode == 130, stderr.decode()

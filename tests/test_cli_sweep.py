@@ -13,7 +13,7 @@ from pathlib import Path
 from typing import Any
 
 import pytest
-from test_cli_run import _session, interrupt, invoke
+from test_cli_run import interrupt, invoke, session_processes
 from typer.testing import CliRunner
 
 from missionkit.cli import app, parse_seeds
@@ -205,12 +205,12 @@ def test_a_worker_killed_stops_the_sweep_with_the_runs_done_kept(
         while not ((out / "summaries.jsonl").exists() and lines(out / "summaries.jsonl")):
             assert proc.poll() is None and time.monotonic() < deadline, proc.communicate()
             time.sleep(0.05)
-        for pid in _session(proc.pid):
+        for pid in session_processes(proc.pid):
             if pid != proc.pid:
                 os.kill(pid, signal.SIGKILL)
         stdout, stderr = proc.communicate(timeout=60)
     finally:
-        for pid in _session(proc.pid):
+        for pid in session_processes(proc.pid):
             os.kill(pid, signal.SIGKILL)
     assert proc.returncode == 130, stderr.decode()
     assert b"Traceback" not in stderr and b"the sweep stopped after" in stderr
