@@ -357,6 +357,10 @@ def run(
 #: a typo, not a sweep, and building its list would exhaust the memory first.
 MAX_SEEDS = 1_000_000
 
+#: What a report's ``stopped`` says of a sweep that ended before its last seed.
+INTERRUPTED = "interrupted"
+WORKER_DIED = "a worker process died"
+
 
 def parse_seeds(text: str) -> list[int]:
     """'0-15', '3,7,9', '0-9,100-109': the seeds a sweep runs (ValueError if malformed)."""
@@ -441,12 +445,12 @@ def sweep(
         raise typer.Exit(EXIT_INVALID) from None
     interrupt = _Interrupt()
     with _on_signals(interrupt):
-        runs, interrupted = _sweep_into(
-            target, file, seeds, overrides or [], workers, quiet, interrupt
-        )
+        runs, stopped = _sweep_into(target, file, seeds, overrides or [], workers, quiet, interrupt)
         interrupt.disarm()  # the runs are over: another signal does not cut their report short
+        interrupted = stopped == INTERRUPTED
         doc = {"mission": loaded.mission.name, "file": file, "overrides": overrides or []}
         doc |= {"seeds": [r["seed"] for r in runs], "focus": focus, "interrupted": interrupted}
+        doc["stopped"] = stopped
         doc |= {"report": dict(report(runs, focus)), "failed": failed(runs)}
         doc["poor"] = poor(runs, focus)
         (target / "report.json").write_text(json.dumps(doc, indent=1) + "\n", encoding="utf-8")
@@ -456,7 +460,7 @@ def sweep(
             _print_sweep(doc, target)
     if interrupted:
         raise typer.Exit(130)
-    raise typer.Exit(0 if all(r["outcome"] == "success" for r in runs) else 1)
+    raise typer.Exit(0 if stopped is None and all(r["outcome"] == "success" for r in runs) else 1)
 
 
 def _sweep_into(
@@ -467,9 +471,10 @@ def _sweep_into(
     workers: int | None,
     quiet: bool,
     interrupt: _Interrupt,
-) -> tuple[list[dict[str, Any]], bool]:
+) -> tuple[list[dict[str, Any]], str | None]:
     """The summaries of the sweep's runs, each appended to ``summaries.jsonl`` as it comes,
-    and whether a signal (``interrupt``, the handler of SIGINT and SIGTERM) stopped it first."""
+    and what stopped it before its last seed: None, :data:`INTERRUPTED` (a signal, taken by
+    ``interrupt``, the handler of SIGINT and SIGTERM) or a worker process that died."""
     import os
     from concurrent.futures.process import BrokenProcessPool
 
@@ -490,11 +495,11 @@ def _sweep_into(
                     bad = sum(r["outcome"] != "success" for r in runs)
                     status.update(f"{len(runs)}/{len(seeds)} seeds run, {bad} did not succeed")
         except KeyboardInterrupt:
-            return runs, True
+            return runs, INTERRUPTED
         except BrokenProcessPool as e:  # a worker killed (out of memory, kill -9): cut short
             print_plain(f"the sweep stopped after {len(runs)} runs: {e}", err)
-            return runs, True
-    return runs, False
+            return runs, WORKER_DIED
+    return runs, None
 
 
 @contextlib.contextmanager
@@ -558,7 +563,8 @@ def _print_sweep(doc: dict[str, Any], target: Path) -> None:
     from missionkit.sweep import GOOD_MEAN_REWARD
 
     seeds = doc["seeds"]
-    span = f"{len(seeds)} seeds" + (" (interrupted)" if doc["interrupted"] else "")
+    stopped = doc.get("stopped", INTERRUPTED if doc["interrupted"] else None)  # older reports
+    span = f"{len(seeds)} seeds" + (f" ({stopped})" if stopped else "")
     table = Table(title=f"{doc['mission']}: {span}", title_justify="left", box=box.SIMPLE_HEAD)
     table.add_column("measure", no_wrap=True)
     table.add_column("value", overflow="fold")

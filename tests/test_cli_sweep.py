@@ -76,7 +76,7 @@ def test_a_sweep_runs_each_seed_as_run_would_and_reports_across_them(
         assert without_wall_times(r) == without_wall_times(run_seed(str(path), r["seed"]))
     report = json.loads((out / "report.json").read_text())
     assert report["seeds"] == [0, 1, 2] and report["focus"] == "hold"
-    assert report["interrupted"] is False
+    assert report["interrupted"] is False and report["stopped"] is None
     # each succeeded; the learners that, 4.5 s into learning, earned a mean reward below
     # 0.7 in the focus task are listed per DOF, worst first
     assert report["failed"] == []
@@ -185,7 +185,8 @@ def test_an_interrupted_sweep_keeps_and_reports_the_runs_done(
     assert 2 <= len(runs) < 400
     assert [r["seed"] for r in runs] == list(range(len(runs)))
     doc = json.loads(stdout)
-    assert doc["interrupted"] is True and doc["seeds"] == [r["seed"] for r in runs]
+    assert doc["interrupted"] is True and doc["stopped"] == "interrupted"
+    assert doc["seeds"] == [r["seed"] for r in runs]
     assert doc["report"]["missions that succeed"] == share(len(runs), len(runs))
 
 
@@ -193,7 +194,8 @@ def test_a_worker_killed_stops_the_sweep_with_the_runs_done_kept(
     write_mission: Any, tmp_path: Path
 ) -> None:
     """A worker the system kills (out of memory, kill -9) breaks the pool: the sweep stops
-    as an interruption does, its runs reported, without a traceback or a wait."""
+    with its runs reported, without a traceback or a wait, and fails (exit 1): nobody
+    interrupted it."""
     out = tmp_path / "s"
     args = [sys.executable, "-m", "missionkit", "sweep", str(write_mission(SHORT))]
     args += ["--seeds", "0-399", "--workers", "2", "--out", str(out), "--quiet", "--format", "json"]
@@ -212,11 +214,18 @@ def test_a_worker_killed_stops_the_sweep_with_the_runs_done_kept(
     finally:
         for pid in session_processes(proc.pid):
             os.kill(pid, signal.SIGKILL)
-    assert proc.returncode == 130, stderr.decode()
+    assert proc.returncode == 1, stderr.decode()
     assert b"Traceback" not in stderr and b"the sweep stopped after" in stderr
     doc = json.loads(stdout)
-    assert doc["interrupted"] is True
+    assert doc["interrupted"] is False and doc["stopped"] == "a worker process died"
     assert doc["seeds"] == [r["seed"] for r in lines(out / "summaries.jsonl")]
+    code, shown = invoke("show", out)
+    assert code == 0 and f"{len(doc['seeds'])} seeds (a worker process died)" in shown
+    # a report from before `stopped` says what its `interrupted` says
+    old = {k: v for k, v in doc.items() if k != "stopped"} | {"interrupted": True}
+    (out / "report.json").write_text(json.dumps(old))
+    code, shown = invoke("show", out)
+    assert code == 0 and f"{len(doc['seeds'])} seeds (interrupted)" in shown
 
 
 def test_a_sweep_shows_the_missions_warnings(write_mission: Any, tmp_path: Path) -> None:
