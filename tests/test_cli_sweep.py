@@ -313,3 +313,15 @@ def test_a_signal_waits_until_a_runs_record_is_whole() -> None:
         pytest.fail("a second signal raised again")
     with pytest.raises(KeyboardInterrupt):
         _Interrupt()(signal.SIGINT, None)  # between runs: at once
+
+
+def test_a_disarmed_handler_lets_the_report_of_a_whole_sweep_finish() -> None:
+    """Once a sweep's runs are over, a signal does not cut its report short: the handler is
+    disarmed, held or not."""
+    from missionkit.cli import _Interrupt
+
+    interrupt = _Interrupt()
+    interrupt.disarm()
+    interrupt(signal.SIGINT, None)
+    with interrupt.held():
+        interrupt(signal.SIGTERM, None)  # pending, and dropped at the end of the hold
