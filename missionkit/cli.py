@@ -316,26 +316,22 @@ def run(
     loaded = _load_or_exit(file, overrides, trained)
     for d in () if quiet else loaded.warnings:  # it runs all the same
         print_plain(d.format(), err)
-    from missionkit.runner import EXIT_CODES, MissionRun, RunOptions, WeightsError, default_run_dir
+    from missionkit.runner import EXIT_CODES, MissionRun, RunOptions, WeightsError
 
-    target = out_dir if out_dir is not None else default_run_dir(loaded.mission.name)
-    if target.exists():
-        print_plain(f"--out: {target} already exists; a run never overwrites one", err)
-        raise typer.Exit(EXIT_INVALID)
     if weights is not None and not weights.is_dir():
-        print_plain(f"--weights: {weights} is not a run directory", err)
+        what = "is not a run directory" if weights.exists() else "does not exist"
+        print_plain(f"--weights: {weights} {what}", err)
         raise typer.Exit(EXIT_INVALID)
+    target = _claim_out(out_dir, loaded.mission.name, "run")
     # Building the learners loads their compiled kernels; the first time on a machine
     # numba compiles them (~15 s), and a person should see why nothing moves yet.
     preparing = "preparing the run (the first run on a machine compiles the learner)"
     try:
         with contextlib.nullcontext() if quiet else out.status(preparing):
             mission_run = MissionRun(loaded, RunOptions(seed, target, realtime, weights))
-    except WeightsError as e:
-        print_plain(f"--weights: {e}", err)
-        raise typer.Exit(EXIT_INVALID) from None
     except (OSError, ValueError) as e:
-        print_plain(f"{file}: {e}", err)
+        target.rmdir()  # claimed above and still empty: a run that never started leaves none
+        print_plain(f"--weights: {e}" if isinstance(e, WeightsError) else f"{file}: {e}", err)
         raise typer.Exit(EXIT_INVALID) from None
     # SIGINT and SIGTERM end the run cleanly; after it, one more does not cut its summary
     with _on_signals(lambda signum, frame: mission_run.request_stop()):
@@ -343,14 +339,29 @@ def run(
             result = _run_viewed(mission_run, quiet)
         except OSError as e:
             reason = e.strerror or str(e)
-            if not target.exists():
-                print_plain(f"--out: cannot create {target}: {reason}", err)
-                raise typer.Exit(EXIT_INVALID) from None
             print_plain(f"{target}: the run stopped: writing its files failed: {reason}", err)
             raise typer.Exit(EXIT_CODES["failure"]) from None
         if not quiet:
             _print_summary(result.summary, target)
     raise typer.Exit(result.exit_code)
+
+
+def _claim_out(out_dir: Path | None, default_name: str, what: str) -> Path:
+    """The new directory of a run or a sweep, made now (so that two started at once never
+    share one): ``--out``'s, or ``runs/<default_name>-<timestamp>/``; exit 2 when ``--out``
+    exists already or cannot be made."""
+    from missionkit.runner import default_run_dir
+
+    try:
+        if out_dir is None:
+            return default_run_dir(default_name)
+        out_dir.mkdir(parents=True, exist_ok=False)
+        return out_dir
+    except FileExistsError:
+        print_plain(f"--out: {out_dir} already exists; a {what} never overwrites one", err)
+    except OSError as e:
+        print_plain(f"--out: cannot create {out_dir or 'runs/'}: {e.strerror or e}", err)
+    raise typer.Exit(EXIT_INVALID)
 
 
 #: The most seeds one sweep takes (~4 days of URIS runs on two cores): a range past it is
@@ -431,18 +442,9 @@ def sweep(
             f"--focus: the mission has no task '{focus}' (its tasks: {', '.join(tasks)})", err
         )
         raise typer.Exit(EXIT_INVALID)
-    from missionkit.runner import default_run_dir
     from missionkit.sweep import failed, poor, report
 
-    target = out_dir if out_dir is not None else default_run_dir(f"{loaded.mission.name}-sweep")
-    try:
-        target.mkdir(parents=True, exist_ok=False)
-    except FileExistsError:
-        print_plain(f"--out: {target} already exists; a sweep never overwrites one", err)
-        raise typer.Exit(EXIT_INVALID) from None
-    except OSError as e:
-        print_plain(f"--out: cannot create {target}: {e.strerror or e}", err)
-        raise typer.Exit(EXIT_INVALID) from None
+    target = _claim_out(out_dir, f"{loaded.mission.name}-sweep", "sweep")
     interrupt = _Interrupt()
     with _on_signals(interrupt):
         runs, stopped = _sweep_into(target, file, seeds, overrides or [], workers, quiet, interrupt)

@@ -95,14 +95,18 @@ class RunResult:
 
 
 def default_run_dir(mission_name: str, root: Path = Path("runs")) -> Path:
-    """``runs/<mission>-<timestamp>/``, never an existing directory."""
+    """A new, empty ``runs/<mission>-<timestamp>/`` (``-2``, ``-3``, ... after a name
+    taken), made here: a name checked free and made later could be taken in between by
+    another run started in the same second."""
     stamp = datetime.now().strftime("%Y%m%d-%H%M%S")
-    path = root / f"{mission_name}-{stamp}"
     n = 1
-    while path.exists():
-        n += 1
-        path = root / f"{mission_name}-{stamp}-{n}"
-    return path
+    while True:
+        path = root / (f"{mission_name}-{stamp}" + (f"-{n}" if n > 1 else ""))
+        try:
+            path.mkdir(parents=True)
+            return path
+        except FileExistsError:
+            n += 1
 
 
 @dataclass

@@ -8,6 +8,7 @@ the first row (columnar: a figure or a benchmark reads one column without parsin
 from __future__ import annotations
 
 import csv
+import errno
 import json
 import math
 import os
@@ -104,9 +105,12 @@ class RunDirectory:
 
     @classmethod
     def create(cls, root: Path, columns: Sequence[str], inputs: Mapping[str, str]) -> RunDirectory:
-        """A new run directory (never an existing one), with its input files (name -> text:
-        the resolved ``mission.yaml``, the mission's own profile file)."""
-        root.mkdir(parents=True, exist_ok=False)
+        """A new run directory with its input files (name -> text: the resolved
+        ``mission.yaml``, the mission's own profile file): one made here, or an empty one
+        its caller made to claim the name; never one with files in it."""
+        root.mkdir(parents=True, exist_ok=True)
+        if any(root.iterdir()):
+            raise FileExistsError(errno.EEXIST, "it holds files already", str(root))
         for name, text in inputs.items():
             write_atomic(root / name, text)
         return cls(root, columns)

@@ -406,6 +406,32 @@ def test_default_run_directory_is_under_runs(
     assert summary(made)["steps"] == 2
 
 
+def test_runs_started_in_the_same_second_take_two_directories(
+    write_mission: Any, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """The default directory is made as its name is chosen (a name found free and made
+    later was once taken in between by a run started in the same second, and the second
+    run failed writing its files): a name taken, even by a directory still empty, is
+    skipped."""
+    from datetime import datetime
+
+    import missionkit.runner as runner_module
+
+    class FrozenClock(datetime):
+        @classmethod
+        def now(cls, tz: Any = None) -> FrozenClock:
+            return cls(2024, 5, 6, 7, 8, 9)
+
+    monkeypatch.setattr(runner_module, "datetime", FrozenClock)
+    path = write_mission([{"name": "short", "until": [{"duration": 0.6}]}])
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "runs" / "tiny-20240506-070809").mkdir(parents=True)  # another run's, empty yet
+    code, output = invoke("run", path, "--quiet")
+    assert code == 0, output
+    assert not any((tmp_path / "runs" / "tiny-20240506-070809").iterdir())
+    assert summary(tmp_path / "runs" / "tiny-20240506-070809-2")["steps"] == 2
+
+
 # --------------------------------------------------------------------------- outcomes
 
 
@@ -672,6 +698,8 @@ def test_bad_weights_exit_2(write_mission: Any, tmp_path: Path, kind: str) -> No
         assert "not a SONQL checkpoint" in output and LEARNED[1] in output
     if kind == "misfit":  # the mission's hidden [6] against the checkpoint's [4]
         assert "hidden [4] (wanted [6])" in output
+    if kind == "missing":
+        assert f"--weights: {weights} does not exist" in output
     assert not out.exists()
 
 

@@ -774,7 +774,7 @@ def test_default_run_dir_is_new_under_root(tmp_path: Path) -> None:
     path = default_run_dir("tiny", root=tmp_path)
     assert path.parent == tmp_path
     assert re.fullmatch(r"tiny-\d{8}-\d{6}", path.name), path.name
-    assert not path.exists()
+    assert path.is_dir() and not any(path.iterdir())  # made, so that no other run takes it
     stamp = datetime.strptime(path.name.removeprefix("tiny-"), "%Y%m%d-%H%M%S")
     assert abs((stamp - datetime.now()).total_seconds()) < 120
 
@@ -788,14 +788,10 @@ def test_default_run_dir_never_reuses_a_directory(
             return cls(2024, 5, 6, 7, 8, 9)
 
     monkeypatch.setattr(runner_module, "datetime", FrozenClock)
-    seen = []
-    for _ in range(3):
-        path = default_run_dir("m", root=tmp_path)
-        assert not path.exists()
-        assert path.parent == tmp_path
-        path.mkdir()
-        seen.append(path.name)
-    assert seen == ["m-20240506-070809", "m-20240506-070809-2", "m-20240506-070809-3"]
+    (tmp_path / "m-20240506-070809-2").write_text("a file of the user's")
+    seen = [default_run_dir("m", root=tmp_path).name for _ in range(3)]
+    assert seen == ["m-20240506-070809", "m-20240506-070809-3", "m-20240506-070809-4"]
+    assert (tmp_path / "m-20240506-070809-2").read_text() == "a file of the user's"
 
 
 def test_run_refuses_an_existing_directory(write_mission: Any, tmp_path: Path) -> None:
@@ -805,6 +801,16 @@ def test_run_refuses_an_existing_directory(write_mission: Any, tmp_path: Path) -
     with pytest.raises(FileExistsError):
         run_mission(load_mission(write_mission()), RunOptions(out=out))
     assert [p.name for p in out.iterdir()] == ["keep.txt"]
+
+
+def test_run_takes_an_empty_directory_made_to_claim_its_name(
+    write_mission: Any, tmp_path: Path
+) -> None:
+    out = tmp_path / "claimed"
+    out.mkdir()
+    result = run_mission(load_mission(write_mission()), RunOptions(out=out))
+    assert result.outcome == "success"
+    assert (out / "summary.json").exists() and (out / "telemetry.csv").exists()
 
 
 # --------------------------------------------------------------------------- realtime
