@@ -38,6 +38,7 @@ app = typer.Typer(
     no_args_is_help=True,
     add_completion=False,
     pretty_exceptions_show_locals=False,
+    rich_markup_mode="markdown",  # a docstring's line breaks are its source's, not the help's
 )
 
 
@@ -292,7 +293,9 @@ def run(
     ] = None,
     out_dir: Annotated[
         Path | None,
-        typer.Option("--out", metavar="DIR", help="Run directory (default runs/<mission>-<time>)."),
+        typer.Option(
+            "--out", metavar="DIR", help="Run directory (default `runs/<mission>-<time>`)."
+        ),
     ] = None,
     realtime: Annotated[
         bool,
@@ -309,7 +312,8 @@ def run(
         ),
     ] = None,
 ) -> None:
-    """Run a mission in the simulated tank (exit 0 success, 1 failed task, 130 interrupted)."""
+    """Run a mission in the simulated tank (exit 0 success, 1 failed task, 2 invalid input,
+    130 interrupted)."""
     from missionkit.behaviors.layer import checkpoint_refs
 
     trained = checkpoint_refs(weights) if weights is not None else ()
@@ -414,7 +418,7 @@ def sweep(
         typer.Option(
             "--out",
             metavar="DIR",
-            help="Where the summaries go (default runs/<mission>-sweep-<time>).",
+            help="Where the summaries go (default `runs/<mission>-sweep-<time>`).",
         ),
     ] = None,
     overrides: SetOption = None,
@@ -426,7 +430,8 @@ def sweep(
     ] = False,
 ) -> None:
     """Run a mission once per seed on a process pool and report across the seeds (exit 0
-    when every run succeeds, 1 when one did not, 130 interrupted)."""
+    when every run succeeds, 1 when one did not or a worker died, 2 invalid input, 130
+    interrupted)."""
     try:
         seeds = parse_seeds(seeds_text)
     except ValueError as e:
@@ -498,8 +503,9 @@ def _sweep_into(
                     status.update(f"{len(runs)}/{len(seeds)} seeds run, {bad} did not succeed")
         except KeyboardInterrupt:
             return runs, INTERRUPTED
-        except BrokenProcessPool as e:  # a worker killed (out of memory, kill -9): cut short
-            print_plain(f"the sweep stopped after {len(runs)} runs: {e}", err)
+        except BrokenProcessPool:  # a worker killed (out of memory, kill -9): cut short
+            done = f"{len(runs)} of {len(seeds)} runs: {WORKER_DIED} (out of memory?)"
+            print_plain(f"the sweep stopped after {done}", err)
             return runs, WORKER_DIED
     return runs, None
 
@@ -615,13 +621,16 @@ def show(
     """Show an earlier run's summary or sweep's report, as `run` and `sweep` do at their end
     (exit 2 if there is none)."""
     path = run_dir
-    if run_dir.suffix != ".json":
+    if run_dir.is_dir():
         sweep_report = run_dir / "report.json"
         path = sweep_report if sweep_report.exists() else run_dir / "summary.json"
+    elif run_dir.exists() and run_dir.suffix != ".json":
+        print_plain(f"{run_dir}: not a run or sweep directory, nor a summary or report", err)
+        raise typer.Exit(EXIT_INVALID)
     try:
         summary = json.loads(path.read_text(encoding="utf-8"))
     except FileNotFoundError:
-        print_plain(f"{run_dir}: no summary.json: not a run directory", err)
+        print_plain(_not_found(run_dir, "summary.json", "run"), err)
         raise typer.Exit(EXIT_INVALID) from None
     except (OSError, UnicodeDecodeError, ValueError) as e:
         reason = e.strerror if isinstance(e, OSError) else "not JSON"
@@ -684,28 +693,53 @@ def compare(
     for row in rows:
         table.add_row(*(escape(cell) for cell in row))
     out.print(table)
+    missions = [str(report.get("mission")) for report, _ in sweeps]
+    if missions[0] != missions[1]:  # allowed (a variant renamed), but most likely a slip
+        print_plain(f"note: A is a sweep of '{missions[0]}', B of '{missions[1]}'", err)
 
 
-def _read_sweep(directory: Path) -> tuple[dict[str, Any], list[dict[str, Any]]]:
-    """A sweep directory's report and its runs' summaries, or exit 2 saying why not."""
+def _read_sweep(path: Path) -> tuple[dict[str, Any], list[dict[str, Any]]]:
+    """A sweep directory's (or its ``report.json``'s) report and its runs' summaries, or
+    exit 2 saying why not."""
+    directory = path.parent if path.name == "report.json" and path.is_file() else path
+    if directory.exists() and not directory.is_dir():
+        print_plain(f"{path}: not a sweep directory, nor its report.json", err)
+        raise typer.Exit(EXIT_INVALID)
     try:
         report = json.loads((directory / "report.json").read_text(encoding="utf-8"))
         runs = _json_lines(directory / "summaries.jsonl")
     except FileNotFoundError as e:
-        print_plain(f"{directory}: no {Path(str(e.filename)).name}: not a sweep directory", err)
+        print_plain(_not_found(directory, Path(str(e.filename)).name, "sweep"), err)
         raise typer.Exit(EXIT_INVALID) from None
     except (OSError, UnicodeDecodeError, ValueError) as e:
-        print_plain(f"{directory}: cannot read the sweep: {e}", err)
+        reason = e.strerror if isinstance(e, OSError) else "not JSON"
+        print_plain(f"{directory}: cannot read the sweep: {reason or e}", err)
         raise typer.Exit(EXIT_INVALID) from None
     if (
         not isinstance(report, dict)
         or not isinstance(report.get("focus"), str | None)
-        or not runs
         or not all(map(_is_summary, runs))
     ):
         print_plain(f"{directory}: not a sweep written by missionkit sweep", err)
         raise typer.Exit(EXIT_INVALID)
+    if not runs:
+        print_plain(
+            f"{directory}: the sweep stopped before its first run ended: none to compare", err
+        )
+        raise typer.Exit(EXIT_INVALID)
     return report, runs
+
+
+def _not_found(directory: Path, name: str, kind: str) -> str:
+    """Why ``directory`` has no ``name``, for a command that wants a ``kind`` directory."""
+    if not directory.exists():
+        return f"{directory}: does not exist"
+    if (directory / "summaries.jsonl").exists() and not (directory / "report.json").exists():
+        return (
+            f"{directory}: a sweep with no report.json yet (running, or stopped before "
+            "writing it): its runs so far are in summaries.jsonl"
+        )
+    return f"{directory}: no {name}: not a {kind} directory"
 
 
 def _is_summary(run: Any) -> bool:

@@ -30,7 +30,14 @@ _OUTCOME_STYLE = {
 
 def _fmt(v: float | None, spec: str = ".2f") -> str:
     """A number, or '-' when there is none yet (None, or NaN: no reward so far)."""
-    return "-" if v is None or v != v else format(v, spec)
+    return "-" if v is None or v != v else fixed(v, spec)
+
+
+def fixed(v: float, spec: str) -> str:
+    """``format(v, spec)`` without a negative zero (a hull touching the wall is at
+    -0.00001 m, shown as 0.000, not -0.000)."""
+    text = format(v, spec)
+    return text[1:] if text.startswith("-") and float(text) == 0.0 else text
 
 
 def status_panel(s: RunStatus, mission: str) -> Panel:

@@ -268,12 +268,14 @@ def report(runs: Sequence[dict[str, Any]], focus: str | None = None) -> list[tup
                     f"median {median:.2f}, >= {GOOD_MEAN_REWARD} in {good}",
                 )
             )
+    from missionkit.display import fixed
+
     walls = [w for r in runs if (w := r["safety"]["min_wall_distance_m"]) is not None]
     if walls:
-        rows.append(("minimum wall distance", f"{min(walls):.3f} m"))
+        rows.append(("minimum wall distance", f"{fixed(min(walls), '.3f')} m"))
     in_focus = _focus_values(runs, focus, "min_wall_distance_m")
     if in_focus:
-        rows.append((f"minimum wall distance in {focus}", f"{min(in_focus):.3f} m"))
+        rows.append((f"minimum wall distance in {focus}", f"{fixed(min(in_focus), '.3f')} m"))
     # the learned DOFs' rewards count the frames that see the target: how long they did not
     unseen = _focus_values(runs, focus, "target_unseen_s")
     if unseen:

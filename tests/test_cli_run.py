@@ -363,6 +363,27 @@ def test_show_of_something_else_exits_2(tmp_path: Path, content: str | None, mes
     assert message in output
 
 
+@pytest.mark.parametrize(
+    ("make", "message"),
+    [
+        ("nothing", "{p}: does not exist"),
+        ("telemetry", "{p}: not a run or sweep directory, nor a summary or report"),
+        ("partial sweep", "{p}: a sweep with no report.json yet (running, or stopped before"),
+    ],
+)
+def test_show_says_what_a_path_is_instead_of_a_run(tmp_path: Path, make: str, message: str) -> None:
+    path = tmp_path / "p"
+    if make == "telemetry":
+        path = tmp_path / "telemetry.csv"
+        path.write_text("t\n0.0\n")
+    elif make == "partial sweep":  # killed before its report
+        path.mkdir()
+        (path / "summaries.jsonl").write_text("")
+    code, output = invoke("show", path)
+    assert code == 2 and "Traceback" not in output
+    assert " ".join(output.split()).startswith(message.format(p=path)), output
+
+
 def test_the_summary_table_says_how_long_each_dof_learned_and_adapted() -> None:
     from rich.console import Console
 
@@ -849,3 +870,11 @@ def test_the_status_panel_shows_a_dash_before_any_reward() -> None:
 
     assert drawn(math.nan) == "-"
     assert drawn(0.25) == "0.25"
+
+
+def test_numbers_show_no_negative_zero() -> None:
+    from missionkit.display import fixed
+
+    assert fixed(-0.00001, ".3f") == "0.000"
+    assert fixed(-0.0006, ".3f") == "-0.001"
+    assert fixed(0.25, ".2f") == "0.25"

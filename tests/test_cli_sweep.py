@@ -248,6 +248,25 @@ def test_two_sweeps_side_by_side(write_mission: Any, tmp_path: Path) -> None:
     assert "within noise" in text and "differs" not in text  # 2 and 3 runs say little
     code, output = invoke("compare", tmp_path / "a", tmp_path)
     assert code == 2 and "no report.json: not a sweep directory" in output
+    code, output = invoke("compare", tmp_path / "a", tmp_path / "b" / "report.json")  # as show
+    assert code == 0 and "(3 runs)" in " ".join(output.split())
+    assert "note:" not in output
+    report = json.loads((tmp_path / "b" / "report.json").read_text())
+    (tmp_path / "b" / "report.json").write_text(json.dumps({**report, "mission": "other"}))
+    code, output = invoke("compare", tmp_path / "a", tmp_path / "b")
+    assert code == 0 and "note: A is a sweep of 'tiny', B of 'other'" in output
+    (tmp_path / "b" / "report.json").write_text(json.dumps(report))
+    for other, message in (
+        (tmp_path / "c", "c: does not exist"),
+        (tmp_path / "b" / "summaries.jsonl", "summaries.jsonl: not a sweep directory, nor its"),
+    ):
+        code, output = invoke("compare", tmp_path / "a", other)
+        assert code == 2 and message in output, output
+    (tmp_path / "empty").mkdir()
+    (tmp_path / "empty" / "summaries.jsonl").write_text("")  # stopped before a run ended
+    (tmp_path / "empty" / "report.json").write_text((tmp_path / "b" / "report.json").read_text())
+    code, output = invoke("compare", tmp_path / "a", tmp_path / "empty")
+    assert code == 2 and "the sweep stopped before its first run ended" in output
     # a report's focus that no run reached is no error (a sweep whose runs all stopped sooner)
     report = json.loads((tmp_path / "b" / "report.json").read_text())
     (tmp_path / "b" / "report.json").write_text(json.dumps({**report, "focus": "later"}))

@@ -225,8 +225,12 @@ def test_missing_file_and_directory(tmp_path: Path) -> None:
     assert code == 2
     assert out.splitlines() == [
         "does/not/exist.yaml:1:1: <root>: no such file",
-        f"{tmp_path}:1:1: <root>: is a directory, not a mission file",
+        f"{tmp_path}:1:1: <root>: is a directory with no .yaml or .yml file in it",
     ]
+    (tmp_path / "m.yaml").write_text("name: m\n")
+    code, out, _ = run("tree", str(tmp_path))  # one mission wanted: a directory is not one
+    assert code == 2
+    assert out.startswith(f"{tmp_path}:1:1: <root>: is a directory, not a mission file")
 
 
 def test_a_directory_stands_for_its_yaml_files(tmp_path: Path) -> None:

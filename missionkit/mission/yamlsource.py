@@ -405,8 +405,10 @@ def read_text(path: FsPath, file: str) -> str:
         return MissionInvalid([Diagnostic(file, 1, 1, "", message)])
 
     try:
-        if path.is_dir():
-            raise fail("is a directory, not a mission file")
+        if path.is_dir():  # validate reads a directory's .yaml files, when it has some
+            if any(p.name.endswith((".yaml", ".yml")) for p in path.iterdir()):
+                raise fail("is a directory, not a mission file")
+            raise fail("is a directory with no .yaml or .yml file in it")
         with path.open("rb") as f:
             raw = f.read(MAX_BYTES + 1)
     except FileNotFoundError:
