@@ -333,8 +333,11 @@ def run(
     try:
         with contextlib.nullcontext() if quiet else out.status(preparing):
             mission_run = MissionRun(loaded, RunOptions(seed, target, realtime, weights))
-    except (OSError, ValueError) as e:
-        target.rmdir()  # claimed above and still empty: a run that never started leaves none
+    except BaseException as e:  # Ctrl-C while it compiles too
+        with contextlib.suppress(OSError):
+            target.rmdir()  # claimed above and still empty: a run that never started leaves none
+        if not isinstance(e, OSError | ValueError):
+            raise
         print_plain(f"--weights: {e}" if isinstance(e, WeightsError) else f"{file}: {e}", err)
         raise typer.Exit(EXIT_INVALID) from None
     # SIGINT and SIGTERM end the run cleanly; after it, one more does not cut its summary

@@ -734,6 +734,22 @@ def test_negative_seed_exits_2(write_mission: Any, tmp_path: Path, option: tuple
     assert not out.exists()
 
 
+def test_a_run_stopped_before_it_starts_leaves_no_directory(
+    write_mission: Any, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Ctrl-C while the learners are built (numba compiles them on a first run) or a build
+    that fails: the directory claimed for the run is removed, being still empty."""
+    from missionkit.runner import MissionRun
+
+    def interrupted(self: MissionRun, *args: Any) -> None:
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(MissionRun, "__init__", interrupted)
+    out = tmp_path / "run"
+    code, _ = invoke("run", write_mission(), "--out", out, "--quiet")
+    assert code != 0 and not out.exists()
+
+
 def test_missing_mission_file_exits_2(tmp_path: Path) -> None:
     code, output = invoke("run", tmp_path / "nope.yaml", "--out", tmp_path / "run")
     assert code == 2
