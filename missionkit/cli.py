@@ -245,7 +245,8 @@ class TreeFormat(StrEnum):
 def _load_or_exit(
     file: str, overrides: list[str] | None = None, trained: Collection[str] = ()
 ) -> Any:
-    """The validated mission, or its diagnostics and exit 2 (never a traceback)."""
+    """The validated mission, or its diagnostics on stderr and exit 2 (never a traceback):
+    the output of the command that wanted it (a tree's dot file) stays clean."""
     from missionkit.mission.loader import load_mission
 
     plugins = _plugin_specs()
@@ -253,10 +254,10 @@ def _load_or_exit(
         return load_mission(file, overrides or (), plugins, trained)
     except MissionInvalid as e:
         for d in e.diagnostics:
-            print_plain(d.format())
+            print_plain(d.format(), err)
         err.print(f"[red]✗[/red] {escape(file)}: {_count(len(e.diagnostics), 'problem')}")
     except OSError as e:
-        print_plain(f"{file}:1:1: cannot read: {e.strerror or e}")
+        print_plain(f"{file}:1:1: cannot read: {e.strerror or e}", err)
     raise typer.Exit(EXIT_INVALID)
 
 

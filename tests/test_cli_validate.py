@@ -215,9 +215,9 @@ def test_a_camera_whose_range_window_is_empty() -> None:
 
 
 def test_a_profile_is_not_a_mission_to_run() -> None:
-    code, out, _ = run("tree", str(PROFILES[0]))
-    assert code == 2
-    assert out.startswith(f"{PROFILES[0]}:1:1: <root>: this is a vehicle profile, not a mission")
+    code, out, stderr = run("tree", str(PROFILES[0]))
+    assert code == 2 and out == ""  # a tree's output (a dot file) gets no diagnostics
+    assert stderr.startswith(f"{PROFILES[0]}:1:1: <root>: this is a vehicle profile, not a mission")
 
 
 def test_missing_file_and_directory(tmp_path: Path) -> None:
@@ -228,9 +228,9 @@ def test_missing_file_and_directory(tmp_path: Path) -> None:
         f"{tmp_path}:1:1: <root>: is a directory with no .yaml or .yml file in it",
     ]
     (tmp_path / "m.yaml").write_text("name: m\n")
-    code, out, _ = run("tree", str(tmp_path))  # one mission wanted: a directory is not one
+    code, _, stderr = run("tree", str(tmp_path))  # one mission wanted: a directory is not one
     assert code == 2
-    assert out.startswith(f"{tmp_path}:1:1: <root>: is a directory, not a mission file")
+    assert stderr.startswith(f"{tmp_path}:1:1: <root>: is a directory, not a mission file")
 
 
 def test_a_directory_stands_for_its_yaml_files(tmp_path: Path) -> None:
