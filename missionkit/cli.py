@@ -165,15 +165,17 @@ def validate(
 
 
 def _expand_dirs(files: list[str]) -> list[str]:
-    """Each directory replaced by its ``.yaml``/``.yml`` files, sorted (not recursively: a
-    run directory's resolved ``mission.yaml`` is not the user's), others as given."""
+    """Each directory replaced by its :func:`~missionkit.mission.yamlsource.yaml_files`,
+    others as given."""
+    from missionkit.mission.yamlsource import yaml_files
+
     out: list[str] = []
     for file in files:
         try:
-            found = sorted(p for p in Path(file).iterdir() if p.suffix in (".yaml", ".yml"))
+            found = yaml_files(Path(file))
         except OSError:  # not a directory, or unreadable: the loader says which
             found = []
-        out += [str(p) for p in found if p.is_file()] or [file]
+        out += [str(p) for p in found] or [file]
     return out
 
 
@@ -327,16 +329,16 @@ def run(
         what = "is not a run directory" if weights.exists() else "does not exist"
         print_plain(f"--weights: {weights} {what}", err)
         raise typer.Exit(EXIT_INVALID)
-    target = _claim_out(out_dir, loaded.mission.name, "run")
+    target, made = _claim_out(out_dir, loaded.mission.name, "run")
     # Building the learners loads their compiled kernels; the first time on a machine
     # numba compiles them (~15 s), and a person should see why nothing moves yet.
     preparing = "preparing the run (the first run on a machine compiles the learner)"
     try:
         with contextlib.nullcontext() if quiet else out.status(preparing):
-            mission_run = MissionRun(loaded, RunOptions(seed, target, realtime, weights))
+            options = RunOptions(seed, target, realtime, weights, out_claimed=True)
+            mission_run = MissionRun(loaded, options)
     except BaseException as e:  # Ctrl-C while it compiles too
-        with contextlib.suppress(OSError):
-            target.rmdir()  # claimed above and still empty: a run that never started leaves none
+        _unclaim(target, made)  # claimed above and still empty: a run never started leaves none
         if not isinstance(e, OSError | ValueError):
             raise
         print_plain(f"--weights: {e}" if isinstance(e, WeightsError) else f"{file}: {e}", err)
@@ -354,22 +356,38 @@ def run(
     raise typer.Exit(result.exit_code)
 
 
-def _claim_out(out_dir: Path | None, default_name: str, what: str) -> Path:
+def _claim_out(out_dir: Path | None, default_name: str, what: str) -> tuple[Path, Path]:
     """The new directory of a run or a sweep, made now (so that two started at once never
-    share one): ``--out``'s, or ``runs/<default_name>-<timestamp>/``; exit 2 when ``--out``
-    exists already or cannot be made."""
+    share one): ``--out``'s, or ``runs/<default_name>-<timestamp>/``; and the topmost
+    directory made for it (the directory itself, or a parent made with it). Exit 2 when
+    ``--out`` exists already or cannot be made."""
+    import os
+
     from missionkit.runner import default_run_dir
 
+    wanted = out_dir or Path("runs")
+    top = next((p for p in [*reversed(wanted.parents), wanted] if not os.path.lexists(p)), None)
     try:
-        if out_dir is None:
-            return default_run_dir(default_name)
-        out_dir.mkdir(parents=True, exist_ok=False)
-        return out_dir
-    except FileExistsError:
-        print_plain(f"--out: {out_dir} already exists; a {what} never overwrites one", err)
+        target = default_run_dir(default_name) if out_dir is None else out_dir
+        if out_dir is not None:
+            out_dir.mkdir(parents=True)
+        return target, top or target
     except OSError as e:
-        print_plain(f"--out: cannot create {out_dir or 'runs/'}: {e.strerror or e}", err)
+        if out_dir is not None and isinstance(e, FileExistsError) and os.path.lexists(out_dir):
+            print_plain(f"--out: {out_dir} already exists; a {what} never overwrites one", err)
+        else:
+            print_plain(f"--out: cannot create {out_dir or 'runs/'}: {e.strerror or e}", err)
     raise typer.Exit(EXIT_INVALID)
+
+
+def _unclaim(target: Path, top: Path) -> None:
+    """Remove ``target`` and the parents :func:`_claim_out` made for it, up to ``top``,
+    each only if still empty."""
+    with contextlib.suppress(OSError):
+        for d in (target, *target.parents):
+            d.rmdir()
+            if d == top:
+                break
 
 
 #: The most seeds one sweep takes (~4 days of URIS runs on two cores): a range past it is
@@ -453,7 +471,7 @@ def sweep(
         raise typer.Exit(EXIT_INVALID)
     from missionkit.sweep import failed, poor, report
 
-    target = _claim_out(out_dir, f"{loaded.mission.name}-sweep", "sweep")
+    target, _ = _claim_out(out_dir, f"{loaded.mission.name}-sweep", "sweep")
     interrupt = _Interrupt()
     with _on_signals(interrupt):
         runs, stopped = _sweep_into(target, file, seeds, overrides or [], workers, quiet, interrupt)
@@ -664,8 +682,13 @@ def show(
 
 @app.command()
 def compare(
-    first: Annotated[Path, typer.Argument(metavar="A", help="A sweep directory (the baseline).")],
-    second: Annotated[Path, typer.Argument(metavar="B", help="Another sweep directory.")],
+    first: Annotated[
+        Path,
+        typer.Argument(metavar="A", help="A sweep directory, or its report.json (the baseline)."),
+    ],
+    second: Annotated[
+        Path, typer.Argument(metavar="B", help="Another sweep directory, or its report.json.")
+    ],
     focus: Annotated[
         str | None,
         typer.Option("--focus", metavar="TASK", help="The task whose mean rewards count."),

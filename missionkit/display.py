@@ -37,7 +37,7 @@ def fixed(v: float, spec: str) -> str:
     """``format(v, spec)`` without a negative zero (a hull touching the wall is at
     -0.00001 m, shown as 0.000, not -0.000)."""
     text = format(v, spec)
-    return text[1:] if text.startswith("-") and float(text) == 0.0 else text
+    return text[1:] if text.startswith("-") and not text.strip("-0.,_") else text
 
 
 def status_panel(s: RunStatus, mission: str) -> Panel:
@@ -50,7 +50,7 @@ def status_panel(s: RunStatus, mission: str) -> Panel:
     seen = "[green]seen[/green]" if s.target_seen else "[yellow]lost[/yellow]"
     head.add_row("target", seen)
     coll = f"   [red]collisions {s.collisions}[/red]" if s.collisions else ""
-    head.add_row("wall", f"{s.wall_distance:.2f} m{coll}")
+    head.add_row("wall", f"{fixed(s.wall_distance, '.2f')} m{coll}")
     if s.activations:
         chain = " > ".join(
             f"{escape(b)} [bold]{a:.2f}[/bold]" if a > 0 else f"[dim]{escape(b)} 0[/dim]"

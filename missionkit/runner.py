@@ -50,6 +50,9 @@ class RunOptions:
     realtime: bool = False
     weights: Path | None = None  # an earlier run directory (or its weights/ folder)
     max_sim_time: float | None = None  # a safety net for sweeps; None: the tasks decide
+    #: ``out`` was made, empty, by the caller to claim its name (the CLI does: two runs
+    #: started at once never share one); else the run makes it, refusing one that exists
+    out_claimed: bool = False
 
 
 @dataclass
@@ -97,13 +100,14 @@ class RunResult:
 def default_run_dir(mission_name: str, root: Path = Path("runs")) -> Path:
     """A new, empty ``runs/<mission>-<timestamp>/`` (``-2``, ``-3``, ... after a name
     taken), made here: a name checked free and made later could be taken in between by
-    another run started in the same second."""
+    another run started in the same second. OSError if ``root`` cannot be made."""
     stamp = datetime.now().strftime("%Y%m%d-%H%M%S")
+    root.mkdir(parents=True, exist_ok=True)
     n = 1
     while True:
         path = root / (f"{mission_name}-{stamp}" + (f"-{n}" if n > 1 else ""))
         try:
-            path.mkdir(parents=True)
+            path.mkdir()  # the leaf alone: a FileExistsError is its name taken, nothing else
             return path
         except FileExistsError:
             n += 1
@@ -493,7 +497,8 @@ class MissionRun:
     def run(self, on_step: Callable[[MissionRun], None] | None = None) -> RunResult:
         out = self.options.out
         if out is not None:
-            self.dir = RunDirectory.create(out, self.columns, self.loaded.run_files(self.seed))
+            inputs = self.loaded.run_files(self.seed)
+            self.dir = RunDirectory.create(out, self.columns, inputs, self.options.out_claimed)
         self.wall_start = time.perf_counter()
         outcome = "success"
         try:

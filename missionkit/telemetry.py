@@ -104,12 +104,19 @@ class RunDirectory:
         self._events: IO[str] = open(root / "events.jsonl", "w", encoding="utf-8")  # noqa: SIM115
 
     @classmethod
-    def create(cls, root: Path, columns: Sequence[str], inputs: Mapping[str, str]) -> RunDirectory:
+    def create(
+        cls,
+        root: Path,
+        columns: Sequence[str],
+        inputs: Mapping[str, str],
+        claimed: bool = False,
+    ) -> RunDirectory:
         """A new run directory with its input files (name -> text: the resolved
-        ``mission.yaml``, the mission's own profile file): one made here, or an empty one
-        its caller made to claim the name; never one with files in it."""
-        root.mkdir(parents=True, exist_ok=True)
-        if any(root.iterdir()):
+        ``mission.yaml``, the mission's own profile file): made here, never one that exists
+        (FileExistsError), unless ``claimed``: made empty by the caller to claim its name."""
+        if not claimed:
+            root.mkdir(parents=True, exist_ok=False)
+        elif any(root.iterdir()):
             raise FileExistsError(errno.EEXIST, "it holds files already", str(root))
         for name, text in inputs.items():
             write_atomic(root / name, text)

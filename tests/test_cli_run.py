@@ -430,13 +430,13 @@ def test_default_run_directory_is_under_runs(
 def test_runs_started_in_the_same_second_take_two_directories(
     write_mission: Any, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    """The default directory is made as its name is chosen (a name found free and made
+    """The default directory is made as its name is chosen: a name found free and made
     later was once taken in between by a run started in the same second, and the second
-    run failed writing its files): a name taken, even by a directory still empty, is
-    skipped."""
+    run failed writing its files (exit 1)."""
     from datetime import datetime
 
     import missionkit.runner as runner_module
+    from missionkit.runner import MissionRun
 
     class FrozenClock(datetime):
         @classmethod
@@ -444,16 +444,19 @@ def test_runs_started_in_the_same_second_take_two_directories(
             return cls(2024, 5, 6, 7, 8, 9)
 
     monkeypatch.setattr(runner_module, "datetime", FrozenClock)
+    build = MissionRun.__init__
+
+    def another_run_starts(self: MissionRun, *args: Any) -> None:
+        runner_module.default_run_dir("tiny").mkdir(exist_ok=True)  # and makes its directory
+        build(self, *args)
+
+    monkeypatch.setattr(MissionRun, "__init__", another_run_starts)
     path = write_mission([{"name": "short", "until": [{"duration": 0.6}]}])
     monkeypatch.chdir(tmp_path)
-    (tmp_path / "runs" / "tiny-20240506-070809").mkdir(parents=True)  # another run's, empty yet
     code, output = invoke("run", path, "--quiet")
     assert code == 0, output
-    assert not any((tmp_path / "runs" / "tiny-20240506-070809").iterdir())
-    assert summary(tmp_path / "runs" / "tiny-20240506-070809-2")["steps"] == 2
-
-
-# --------------------------------------------------------------------------- outcomes
+    assert summary(tmp_path / "runs" / "tiny-20240506-070809")["steps"] == 2
+    assert not any((tmp_path / "runs" / "tiny-20240506-070809-2").iterdir())  # the other's
 
 
 def test_task_timeout_fails_the_mission_and_skips_later_tasks(
@@ -734,6 +737,22 @@ def test_negative_seed_exits_2(write_mission: Any, tmp_path: Path, option: tuple
     assert not out.exists()
 
 
+def test_an_out_directory_that_cannot_be_made_exits_2(
+    write_mission: Any, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    path = write_mission()
+    (tmp_path / "gone").symlink_to(tmp_path / "nowhere")  # a dangling link
+    code, output = invoke("run", path, "--out", tmp_path / "gone" / "run", "--quiet")
+    assert code == 2 and f"--out: cannot create {tmp_path / 'gone' / 'run'}: " in output
+    code, output = invoke("run", path, "--out", tmp_path / "gone", "--quiet")
+    assert code == 2 and f"--out: {tmp_path / 'gone'} already exists" in output
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "runs").symlink_to(tmp_path / "nowhere")
+    for command in ("run", "sweep"):  # once, a search for a free name that never ended
+        code, output = invoke(command, path, "--quiet")
+        assert code == 2 and "--out: cannot create runs/: File exists" in output
+
+
 def test_a_run_stopped_before_it_starts_leaves_no_directory(
     write_mission: Any, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
@@ -745,9 +764,15 @@ def test_a_run_stopped_before_it_starts_leaves_no_directory(
         raise KeyboardInterrupt
 
     monkeypatch.setattr(MissionRun, "__init__", interrupted)
-    out = tmp_path / "run"
-    code, _ = invoke("run", write_mission(), "--out", out, "--quiet")
-    assert code != 0 and not out.exists()
+    path = write_mission()
+    code, _ = invoke("run", path, "--out", tmp_path / "nest" / "a" / "run", "--quiet")
+    assert code != 0 and not (tmp_path / "nest").exists()  # nor the parents made for it
+    (tmp_path / "kept").mkdir()
+    code, _ = invoke("run", path, "--out", tmp_path / "kept" / "run", "--quiet")
+    assert code != 0 and [*tmp_path.joinpath("kept").iterdir()] == []  # a parent of the user's
+    monkeypatch.chdir(tmp_path)
+    code, _ = invoke("run", path, "--quiet")
+    assert code != 0 and not (tmp_path / "runs").exists()
 
 
 def test_missing_mission_file_exits_2(tmp_path: Path) -> None:
@@ -894,3 +919,5 @@ def test_numbers_show_no_negative_zero() -> None:
     assert fixed(-0.00001, ".3f") == "0.000"
     assert fixed(-0.0006, ".3f") == "-0.001"
     assert fixed(0.25, ".2f") == "0.25"
+    assert fixed(-1234.0, ",.0f") == "-1,234" and fixed(-0.4, ",.0f") == "0"
+    assert fixed(-1000.0, ",.0f") == "-1,000"

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -227,6 +228,11 @@ def test_missing_file_and_directory(tmp_path: Path) -> None:
         "does/not/exist.yaml:1:1: <root>: no such file",
         f"{tmp_path}:1:1: <root>: is a directory with no .yaml or .yml file in it",
     ]
+    (tmp_path / "old.yaml").mkdir()  # neither a directory named so nor a bare '.yaml' counts
+    (tmp_path / ".yaml").write_text("name: m\n")
+    code, out, _ = run("validate", str(tmp_path))
+    assert code == 2
+    assert out == f"{tmp_path}:1:1: <root>: is a directory with no .yaml or .yml file in it\n"
     (tmp_path / "m.yaml").write_text("name: m\n")
     code, _, stderr = run("tree", str(tmp_path))  # one mission wanted: a directory is not one
     assert code == 2
@@ -351,3 +357,23 @@ def test_python_dash_m() -> None:
     assert done.returncode == 2
     assert "Traceback" not in done.stdout + done.stderr
     assert "unsupported YAML tag '!!python/object/apply:os.system'" in done.stdout
+
+
+def test_no_help_text_is_lost_to_its_markup() -> None:
+    """The help is rendered as markdown, so that a docstring's line breaks do not break it;
+    there a bare `<word>` is an HTML tag and `*x*` an emphasis, and would vanish: every
+    command's and option's text is shown whole."""
+    import typer.core
+    import typer.main
+
+    group = typer.main.get_command(app)
+    assert isinstance(group, typer.core.TyperGroup)
+    for name, command in group.commands.items():
+        result = CliRunner().invoke(app, [name, "--help"], terminal_width=100)
+        shown = " ".join(re.sub("[│╭╮╰╯─]", " ", result.output).split())
+        texts = [command.help or ""]
+        texts += [
+            p.help for p in command.params if isinstance(p, typer.core.TyperOption) and p.help
+        ]
+        for text in texts:
+            assert " ".join(text.replace("`", "").split()) in shown, (name, text)

@@ -789,6 +789,9 @@ def test_default_run_dir_never_reuses_a_directory(
 
     monkeypatch.setattr(runner_module, "datetime", FrozenClock)
     (tmp_path / "m-20240506-070809-2").write_text("a file of the user's")
+    (tmp_path / "elsewhere").symlink_to(tmp_path / "nowhere")  # a root that cannot be made
+    with pytest.raises(FileExistsError):  # at once, not a name after another
+        default_run_dir("m", root=tmp_path / "elsewhere")
     seen = [default_run_dir("m", root=tmp_path).name for _ in range(3)]
     assert seen == ["m-20240506-070809", "m-20240506-070809-3", "m-20240506-070809-4"]
     assert (tmp_path / "m-20240506-070809-2").read_text() == "a file of the user's"
@@ -803,14 +806,21 @@ def test_run_refuses_an_existing_directory(write_mission: Any, tmp_path: Path) -
     assert [p.name for p in out.iterdir()] == ["keep.txt"]
 
 
-def test_run_takes_an_empty_directory_made_to_claim_its_name(
+def test_run_takes_an_empty_directory_only_if_claimed_for_it(
     write_mission: Any, tmp_path: Path
 ) -> None:
+    """Making the directory is what claims it: one that exists, empty or not, is another
+    run's, unless the caller says it made it for this one (``out_claimed``)."""
     out = tmp_path / "claimed"
     out.mkdir()
-    result = run_mission(load_mission(write_mission()), RunOptions(out=out))
+    loaded = load_mission(write_mission())
+    with pytest.raises(FileExistsError):
+        run_mission(loaded, RunOptions(out=out))
+    result = run_mission(loaded, RunOptions(out=out, out_claimed=True))
     assert result.outcome == "success"
     assert (out / "summary.json").exists() and (out / "telemetry.csv").exists()
+    with pytest.raises(FileExistsError):  # claimed or not, never one with files in it
+        run_mission(loaded, RunOptions(out=out, out_claimed=True))
 
 
 # --------------------------------------------------------------------------- realtime

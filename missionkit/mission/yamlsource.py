@@ -398,6 +398,13 @@ def _decode(raw: bytes, file: str) -> str:
         raise MissionInvalid([Diagnostic(file, line, col, "", message)]) from None
 
 
+def yaml_files(directory: FsPath) -> list[FsPath]:
+    """The files a directory stands for (``validate DIR``): its ``.yaml`` and ``.yml``
+    files, sorted, not recursively (a run directory's resolved ``mission.yaml`` is not the
+    user's). OSError if it cannot be listed."""
+    return sorted(p for p in directory.iterdir() if p.suffix in (".yaml", ".yml") and p.is_file())
+
+
 def read_text(path: FsPath, file: str) -> str:
     """The text of the file at ``path`` (shown as ``file``), or a diagnostic saying why not."""
 
@@ -406,7 +413,7 @@ def read_text(path: FsPath, file: str) -> str:
 
     try:
         if path.is_dir():  # validate reads a directory's .yaml files, when it has some
-            if any(p.name.endswith((".yaml", ".yml")) for p in path.iterdir()):
+            if yaml_files(path):
                 raise fail("is a directory, not a mission file")
             raise fail("is a directory with no .yaml or .yml file in it")
         with path.open("rb") as f:
