@@ -496,7 +496,13 @@ def test_bad_overrides(option: str, col: int, path: str, message: str) -> None:
             "must be a name of letters, digits and '_'",
         ),
         ("tasks.0.name=", "tasks.0.name", "expected a string, got nothing (null)"),
-        ("world.current=[0, 0]", "world.current", "must have at least 3 items (got 2)"),
+        ("world.current=[0, 0]", "world.current", "must have exactly 3 items (got 2)"),
+        (
+            "world.vehicle.position=[0, 0, 0, 0]",
+            "world.vehicle.position",
+            "must have exactly 3 items (got 4)",
+        ),
+        ("tasks=[]", "tasks", "must have at least 1 item (got 0)"),
         ("behaviors={}", "behaviors", "must have at least 1 entry (got 0)"),
         (
             "world.teleoperation=[{at: 0, duration: 1, action: {x: 2}}]",
@@ -512,6 +518,17 @@ def test_messages(option: str, path: str, message: str) -> None:
     got = problems(MISSIONS / "uris_follow.yaml", option)
     assert [(d.file, d.path) for d in got] == [("--set", path)], got
     assert message in got[0].message
+
+
+def test_a_point_of_an_optional_field_has_exactly_three_items() -> None:
+    got = problems(
+        MISSIONS / "uris_follow.yaml",
+        "behaviors.h={type: hover, position: [0, 0]}",
+        "priority=[wall_avoidance, teleoperation, target_following, target_recovery, h]",
+    )
+    assert [(d.path, d.message) for d in got] == [
+        ("behaviors.h.position", "must have exactly 3 items (got 2)")
+    ]
 
 
 def test_problems_of_the_mission_and_of_its_vehicle_in_one_pass() -> None:

@@ -664,6 +664,26 @@ def _pattern_message(pattern: str, value: Any) -> str:
     return f"must match the pattern {pattern}, got {describe(value)}"
 
 
+def _declared_lengths(where: _Where) -> tuple[int | None, int | None]:
+    """The (min, max) lengths declared on the field the loc ends at: a ``Len`` in its
+    metadata or in the ``Annotated`` layers of its type (under an Optional)."""
+    name = where.path[-1] if where.path else None
+    fields = where.model.model_fields if where.model is not None else {}
+    if not isinstance(name, str) or name not in fields:
+        return None, None
+    metadata = list(fields[name].metadata)
+    layers: list[Any] = [fields[name].annotation]
+    while layers:
+        layer = layers.pop()
+        if get_origin(layer) is Annotated:
+            metadata += layer.__metadata__
+            layers.append(get_args(layer)[0])
+        elif get_origin(layer) in (Union, types.UnionType):
+            layers += get_args(layer)
+    lengths = [m for m in metadata if hasattr(m, "min_length") and hasattr(m, "max_length")]
+    return (lengths[0].min_length, lengths[0].max_length) if lengths else (None, None)
+
+
 def _translate_one(err: ErrorDetails, where: _Where) -> _Found:
     kind = err["type"]
     ctx: dict[str, Any] = dict(err.get("ctx") or {})
@@ -688,6 +708,8 @@ def _translate_one(err: ErrorDetails, where: _Where) -> _Found:
         )
         bound = ctx.get("min_length") if kind == "too_short" else ctx.get("max_length")
         word = "at least" if kind == "too_short" else "at most"
+        if bound is not None and _declared_lengths(where) == (bound, bound):
+            word = "exactly"  # a point's [x, y, z]: pydantic names only the bound it broke
         noun = one if bound == 1 else many
         return _Found(f"must have {word} {bound} {noun} (got {ctx.get('actual_length')})", path)
     if kind == "string_too_short":
