@@ -766,6 +766,11 @@ def _not_found(directory: Path, name: str, kind: str) -> str:
             f"{directory}: a sweep with no report.json yet (running, or stopped before "
             "writing it): its runs so far are in summaries.jsonl"
         )
+    if (directory / "telemetry.csv").exists() and not (directory / "summary.json").exists():
+        return (
+            f"{directory}: a run with no summary.json yet (running, or killed before writing "
+            "it): what it did so far is in telemetry.csv and events.jsonl"
+        )
     return f"{directory}: no {name}: not a {kind} directory"
 
 

@@ -369,6 +369,7 @@ def test_show_of_something_else_exits_2(tmp_path: Path, content: str | None, mes
         ("nothing", "{p}: does not exist"),
         ("telemetry", "{p}: not a run or sweep directory, nor a summary or report"),
         ("partial sweep", "{p}: a sweep with no report.json yet (running, or stopped before"),
+        ("partial run", "{p}: a run with no summary.json yet (running, or killed before"),
     ],
 )
 def test_show_says_what_a_path_is_instead_of_a_run(tmp_path: Path, make: str, message: str) -> None:
@@ -379,6 +380,9 @@ def test_show_says_what_a_path_is_instead_of_a_run(tmp_path: Path, make: str, me
     elif make == "partial sweep":  # killed before its report
         path.mkdir()
         (path / "summaries.jsonl").write_text("")
+    elif make == "partial run":  # killed (kill -9) before its summary
+        path.mkdir()
+        (path / "telemetry.csv").write_text("t\n0.0\n")
     code, output = invoke("show", path)
     assert code == 2 and "Traceback" not in output
     assert " ".join(output.split()).startswith(message.format(p=path)), output
