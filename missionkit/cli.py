@@ -368,9 +368,11 @@ def _claim_out(out_dir: Path | None, default_name: str, what: str) -> tuple[Path
     wanted = out_dir or Path("runs")
     top = next((p for p in [*reversed(wanted.parents), wanted] if not os.path.lexists(p)), None)
     try:
-        target = default_run_dir(default_name) if out_dir is None else out_dir
-        if out_dir is not None:
+        if out_dir is None:
+            target = default_run_dir(default_name)
+        else:
             out_dir.mkdir(parents=True)
+            target = out_dir
         return target, top or target
     except OSError as e:
         if out_dir is not None and isinstance(e, FileExistsError) and os.path.lexists(out_dir):
