@@ -137,7 +137,7 @@ def validate(
                 kind = "profile"
             diagnostics = e.diagnostics
         except OSError as e:  # the loader reports unreadable files; this is a last resort
-            diagnostics = [Diagnostic(file, 1, 1, "", f"cannot read: {e.strerror or e}")]
+            diagnostics = [Diagnostic(file, 1, 1, "", f"cannot read: {_why(e)}")]
         results.append(
             {
                 "file": file,
@@ -220,7 +220,7 @@ def schema(
     try:
         out_file.write_text(text, encoding="utf-8")
     except OSError as e:
-        print_plain(f"{out_file}: cannot write: {e.strerror or e}", err)
+        print_plain(f"{out_file}: cannot write: {_why(e)}", err)
         raise typer.Exit(EXIT_INVALID) from None
 
 
@@ -259,7 +259,7 @@ def _load_or_exit(
             print_plain(d.format(), err)
         err.print(f"[red]✗[/red] {escape(file)}: {_count(len(e.diagnostics), 'problem')}")
     except OSError as e:
-        print_plain(f"{file}:1:1: cannot read: {e.strerror or e}", err)
+        print_plain(f"{file}:1:1: cannot read: {_why(e)}", err)
     raise typer.Exit(EXIT_INVALID)
 
 
@@ -348,8 +348,7 @@ def run(
         try:
             result = _run_viewed(mission_run, quiet)
         except OSError as e:
-            reason = e.strerror or str(e)
-            print_plain(f"{target}: the run stopped: writing its files failed: {reason}", err)
+            print_plain(f"{target}: the run stopped: writing its files failed: {_why(e)}", err)
             raise typer.Exit(EXIT_CODES["failure"]) from None
         if not quiet:
             _print_summary(result.summary, target)
@@ -378,7 +377,7 @@ def _claim_out(out_dir: Path | None, default_name: str, what: str) -> tuple[Path
         if out_dir is not None and isinstance(e, FileExistsError) and os.path.lexists(out_dir):
             print_plain(f"--out: {out_dir} already exists; a {what} never overwrites one", err)
         else:
-            print_plain(f"--out: cannot create {out_dir or 'runs/'}: {e.strerror or e}", err)
+            print_plain(f"--out: cannot create {out_dir or 'runs/'}: {_why(e)}", err)
     raise typer.Exit(EXIT_INVALID)
 
 
@@ -657,8 +656,7 @@ def show(
         print_plain(_not_found(run_dir, "summary.json", "run"), err)
         raise typer.Exit(EXIT_INVALID) from None
     except (OSError, UnicodeDecodeError, ValueError) as e:
-        reason = e.strerror if isinstance(e, OSError) else "not JSON"
-        print_plain(f"{path}: cannot read: {reason or e}", err)
+        print_plain(f"{path}: cannot read: {_why(e)}", err)
         raise typer.Exit(EXIT_INVALID) from None
     try:
         if isinstance(summary, dict) and "report" in summary:
@@ -741,8 +739,7 @@ def _read_sweep(path: Path) -> tuple[dict[str, Any], list[dict[str, Any]]]:
         print_plain(_not_found(directory, Path(str(e.filename)).name, "sweep"), err)
         raise typer.Exit(EXIT_INVALID) from None
     except (OSError, UnicodeDecodeError, ValueError) as e:
-        reason = e.strerror if isinstance(e, OSError) else "not JSON"
-        print_plain(f"{directory}: cannot read the sweep: {reason or e}", err)
+        print_plain(f"{directory}: cannot read the sweep: {_why(e)}", err)
         raise typer.Exit(EXIT_INVALID) from None
     if (
         not isinstance(report, dict)
@@ -797,7 +794,7 @@ def _print_events(path: Path) -> None:
         print_plain(f"{path}: no events: not a run directory", err)
         raise typer.Exit(EXIT_INVALID) from None
     except (OSError, ValueError) as e:  # unreadable, or not UTF-8
-        print_plain(f"{path}: cannot read: {e}", err)
+        print_plain(f"{path}: cannot read: {_why(e)}", err)
         raise typer.Exit(EXIT_INVALID) from None
     try:
         timeline = events_timeline(events)
@@ -840,6 +837,16 @@ def _state_names(mission: Path, ref: str) -> list[str] | None:
     except (OSError, UnicodeDecodeError, yaml.YAMLError, KeyError, TypeError):
         return None
     return [str(v) for v in state] if isinstance(state, list) else None
+
+
+def _why(e: Exception) -> str:
+    """Why a file could not be read or written, in a few words: the system's reason, not
+    Python's "[Errno 2] ..." nor a decoder's byte offsets."""
+    if isinstance(e, OSError):
+        return e.strerror or str(e)
+    if isinstance(e, UnicodeDecodeError):
+        return "not UTF-8 text"
+    return "not JSON" if isinstance(e, ValueError) else str(e)
 
 
 def _json_lines(path: Path) -> list[Any]:
