@@ -15,6 +15,7 @@ import json
 from pathlib import Path
 from typing import Any
 
+from missionkit.mission.loader import load_mission
 from missionkit.sweep import report as sweep_report
 from missionkit.sweep import sweep
 from missionkit.telemetry import write_atomic
@@ -22,17 +23,13 @@ from missionkit.telemetry import write_atomic
 ROOT = Path(__file__).resolve().parent.parent
 OUT = Path(__file__).resolve().parent / "out"
 
-# mission -> the task whose mean rewards show the learned policies at work
-MISSIONS: dict[str, str] = {
-    "uris_follow": "follow_circle",
-    "uris_wall": "target_close",
-    "odin_follow": "follow",
-}
+MISSIONS = ["uris_follow", "uris_wall", "odin_follow"]
 
 
 def report(name: str, runs: list[dict[str, Any]]) -> str:
-    """One markdown table: the runs' report (``missionkit.sweep.report``) for the mission."""
-    test_task = MISSIONS[name]
+    """One markdown table: the runs' report (``missionkit.sweep.report``) for the mission,
+    focused where ``missionkit sweep`` focuses (:meth:`Mission.focus_task`)."""
+    focus = load_mission(ROOT / "missions" / f"{name}.yaml").mission.focus_task()
     first, last = runs[0]["seed"], runs[-1]["seed"]
     lines = [
         f"### {name} ({len(runs)} seeds, {first}-{last})",
@@ -40,7 +37,7 @@ def report(name: str, runs: list[dict[str, Any]]) -> str:
         "| measure | value |",
         "|---|---|",
     ]
-    lines += [f"| {measure} | {value} |" for measure, value in sweep_report(runs, test_task)]
+    lines += [f"| {measure} | {value} |" for measure, value in sweep_report(runs, focus)]
     return "\n".join(lines) + "\n"
 
 
@@ -49,7 +46,7 @@ def main() -> None:
     ap.add_argument("--seeds", type=int, default=16, help="how many seeds")
     ap.add_argument("--first-seed", type=int, default=0, help="the first seed")
     ap.add_argument("--workers", type=int, default=2)
-    ap.add_argument("--missions", nargs="*", default=list(MISSIONS))
+    ap.add_argument("--missions", nargs="*", default=MISSIONS)
     args = ap.parse_args()
     OUT.mkdir(exist_ok=True)
     out = OUT / "reproduce.json"

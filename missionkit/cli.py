@@ -432,8 +432,8 @@ def sweep(
         typer.Option(
             "--focus",
             metavar="TASK",
-            help="The task whose mean rewards show the learned policies at work "
-            "(default: the last).",
+            help="The task whose mean rewards, wall distance and time out of view the report "
+            "shows (default: the last that declares `expect`, else the last).",
         ),
     ] = None,
     out_dir: Annotated[
@@ -464,7 +464,7 @@ def sweep(
     for d in () if quiet else loaded.warnings:  # it runs all the same
         print_plain(d.format(), err)
     tasks = [t.name for t in loaded.mission.tasks]
-    focus = tasks[-1] if focus is None else focus
+    focus = loaded.mission.focus_task() if focus is None else focus
     if focus not in tasks:
         print_plain(
             f"--focus: the mission has no task '{focus}' (its tasks: {', '.join(tasks)})", err
@@ -591,7 +591,7 @@ def _print_sweep(doc: dict[str, Any], target: Path) -> None:
     from rich import box
     from rich.table import Table
 
-    from missionkit.sweep import GOOD_MEAN_REWARD
+    from missionkit.display import number
 
     seeds = doc["seeds"]
     stopped = doc.get("stopped", INTERRUPTED if doc["interrupted"] else None)  # older reports
@@ -612,11 +612,10 @@ def _print_sweep(doc: dict[str, Any], target: Path) -> None:
         out.print(f"{escape(line)}   {replay(line.split(':', 1)[0].removeprefix('seed '))}")
     if len(doc["failed"]) > 20:
         out.print(f"... and {len(doc['failed']) - 20} more (report.json)")
-    for ref, low in doc["poor"].items():
-        worst = ", ".join(f"{seed} ({mean:.2f})" for seed, mean in low[:8])
+    for measure, low in doc["poor"].items():
+        worst = ", ".join(f"{seed} ({number(v)})" for seed, v in low[:8])
         more = ", ..." if len(low) > 8 else ""
-        below = f"mean reward below {GOOD_MEAN_REWARD} in {doc['focus']}"
-        out.print(f"{escape(ref)}: {below} in {_count(len(low), 'run')}: seeds {worst}{more}")
+        out.print(f"not met: {escape(measure)}, in {_count(len(low), 'run')}: seeds {worst}{more}")
         out.print(f"  the worst: {replay(low[0][0])}")
     out.print(f"summaries: {escape(str(target / 'summaries.jsonl'))}")
 
@@ -691,7 +690,12 @@ def compare(
     ],
     focus: Annotated[
         str | None,
-        typer.Option("--focus", metavar="TASK", help="The task whose mean rewards count."),
+        typer.Option(
+            "--focus",
+            metavar="TASK",
+            help="The task whose mean rewards count when the runs record no `expect` "
+            "(default: the sweep's own).",
+        ),
     ] = None,
 ) -> None:
     """Compare two sweeps' counts, each difference with its 95% interval, and the seeds

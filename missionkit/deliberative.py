@@ -11,7 +11,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Literal
+from typing import Any, Literal
 
 from missionkit.behaviors.learned import RewardWindow
 from missionkit.coordination import priority_for
@@ -180,6 +180,36 @@ class ActiveTask:
     def mean_rewards(self) -> dict[str, float]:
         """The mean reward over this task of each learned DOF that acts in it (and got one)."""
         return {ref: round(t / n, 4) for ref, (t, n) in self._reward_sums.items()}
+
+    def expectations(self) -> list[dict[str, Any]]:
+        """Each of the task's ``expect`` bars as the run met it or not: ``measure`` (what a
+        sweep counts it as, with the task's name), ``bar``, ``value`` (None: nothing to
+        measure, not met), ``met``, and the ``dof`` of a mean reward."""
+        expect = self.task.expect
+        if expect is None:
+            return []
+        means = self.mean_rewards()
+        out: list[dict[str, Any]] = [
+            {
+                "measure": f"{ref}: mean reward >= {bar:g}",
+                "dof": ref,
+                "bar": bar,
+                "value": (v := means.get(ref)),
+                "met": v is not None and v >= bar,
+            }
+            for ref, bar in expect.mean_reward.items()
+        ]
+        if (bar := expect.min_wall_distance) is not None:
+            wall = round(self.min_wall, 6) if self.steps else None
+            out.append(
+                {
+                    "measure": f"minimum wall distance > {bar:g} m",
+                    "bar": bar,
+                    "value": wall,
+                    "met": wall is not None and wall > bar,
+                }
+            )
+        return out
 
     def holds(self, cond: Condition, t: float, facts: StepFacts) -> str | None:
         """Why ``cond`` holds now, or None."""

@@ -28,7 +28,7 @@ _OUTCOME_STYLE = {
 }
 
 
-def _fmt(v: float | None, spec: str = ".2f") -> str:
+def number(v: float | None, spec: str = ".2f") -> str:
     """A number, or '-' when there is none yet (None, or NaN: no reward so far)."""
     return "-" if v is None or v != v else fixed(v, spec)
 
@@ -67,7 +67,7 @@ def status_panel(s: RunStatus, mission: str) -> Panel:
         dofs.add_row(
             ref,
             Text(d.mode, style=style),
-            _fmt(d.mean_reward),
+            number(d.mean_reward),
             f"{d.epsilon:.2f}",
             str(d.iterations),
             "-" if d.converged_at is None else str(d.converged_at),
@@ -145,6 +145,16 @@ def _short(ref: str, refs: list[str]) -> str:
     return dof if sum(r.rsplit(".", 1)[-1] == dof for r in refs) == 1 else ref
 
 
+def _expected(task: dict[str, Any], refs: list[str]) -> list[tuple[str, str]]:
+    """The task's ``expect`` bars, each marked met or not (with the value that missed)."""
+    parts: list[tuple[str, str]] = []
+    for e in task.get("expect", ()):
+        what = f"{_short(e['dof'], refs)} >= {e['bar']:g}" if "dof" in e else e["measure"]
+        mark, style = ("✓", "green") if e["met"] else (f"✗ {number(e['value'], '.3g')}", "red")
+        parts += [("\nexpected: " if not parts else ", ", ""), (f"{what} {mark}", style)]
+    return parts
+
+
 def summary_table(summary: dict[str, Any]) -> Group:
     outcome = summary["outcome"]
     refs = list(summary["learning"])
@@ -180,6 +190,7 @@ def summary_table(summary: dict[str, Any]) -> Group:
                 t["reason"],
                 _then(t),
                 ("\n" + means if means else "", "dim"),
+                *_expected(t, refs),
             ),
         )
     learn = Table(title="learning", title_justify="left", header_style="bold", box=box.SIMPLE_HEAD)
@@ -197,14 +208,14 @@ def summary_table(summary: dict[str, Any]) -> Group:
             + (f" (relearned {d['relearned']}x)" if d.get("relearned") else ""),
             f"{d['learning_iterations']} it.",
             f"{adapted} it." if adapted else "-",
-            _fmt(d["final_mean_reward"]),
+            number(d["final_mean_reward"]),
         )
     safety = summary["safety"]
     rtf = summary.get("real_time_factor")
     foot = Text(
         f"sim {summary['sim_time_s']:.1f} s in {summary['wall_time_s']:.1f} s wall "
-        f"({_fmt(rtf, ',.0f')}x real time), {summary['steps']} steps; "
-        f"min wall distance {_fmt(safety['min_wall_distance_m'], '.3f')} m, "
+        f"({number(rtf, ',.0f')}x real time), {summary['steps']} steps; "
+        f"min wall distance {number(safety['min_wall_distance_m'], '.3f')} m, "
         f"collisions {safety['collisions']}"
     )
     if summary.get("error"):

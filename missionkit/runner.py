@@ -378,6 +378,9 @@ class MissionRun:
         means = task.mean_rewards()
         if means:
             result["mean_reward"] = means
+        expected = task.expectations()
+        if expected:
+            result["expect"] = expected
         self.task_results.append(result)
         for ref, rec in self.records.items():
             mean = self.layer.dof_telemetry(ref).mean_reward

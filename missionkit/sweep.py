@@ -14,7 +14,7 @@ import signal
 import statistics
 from collections.abc import Iterable, Iterator, Sequence
 from concurrent.futures import ProcessPoolExecutor
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, NamedTuple
 
 from missionkit.mission.models import CONVERGENCE_THRESHOLD, CONVERGENCE_WINDOW
 
@@ -155,10 +155,46 @@ def _task_means(runs: Sequence[dict[str, Any]], focus: str | None, ref: str) -> 
     return {r["seed"]: m for r in runs if (m := task_mean(r, focus, ref)) is not None}
 
 
+class Bar(NamedTuple):
+    """One bar a task expects (a learned DOF's least mean reward, or with ``dof`` None the
+    least wall distance), over the runs that reached the task: seed -> (value, met)."""
+
+    task: str
+    dof: str | None
+    bar: float
+    seeds: dict[int, tuple[float | None, bool]]
+
+
+def expected(runs: Sequence[dict[str, Any]], focus: str | None = None) -> dict[str, Bar]:
+    """Per measure (``"target_following.x: mean reward >= 0.7 in follow_circle"``), the bar
+    of a task's ``expect`` over the runs (the last attempt of each task). Runs that record
+    none (a mission without ``expect``, a summary from before it) are held to
+    :data:`GOOD_MEAN_REWARD` for every learned DOF in the ``focus`` task."""
+    out: dict[str, Bar] = {}
+    for r in runs:
+        for t in {t["name"]: t for t in r["tasks"]}.values():
+            for e in t.get("expect", ()):
+                measure = f"{e['measure']} in {t['name']}"
+                bar = out.setdefault(measure, Bar(t["name"], e.get("dof"), e["bar"], {}))
+                bar.seeds[r["seed"]] = (e["value"], bool(e["met"]))
+    if out or focus is None:
+        return out
+    for ref in _refs(runs):
+        means = _task_means(runs, focus, ref)
+        if means:
+            seeds: dict[int, tuple[float | None, bool]] = {
+                seed: (m, m >= GOOD_MEAN_REWARD) for seed, m in means.items()
+            }
+            out[f"{ref}: mean reward >= {GOOD_MEAN_REWARD:g} in {focus}"] = Bar(
+                focus, ref, GOOD_MEAN_REWARD, seeds
+            )
+    return out
+
+
 def passes(runs: Sequence[dict[str, Any]], focus: str | None = None) -> dict[str, dict[int, bool]]:
     """Per measure the report counts, each run's seed and whether it passed: the mission
-    succeeded, each learned DOF converged within the papers' iterations and followed in the
-    ``focus`` task (runs that reached it), the run had no collision."""
+    succeeded, each learned DOF converged within the papers' iterations, each bar the tasks
+    expect was met (:func:`expected`), the run had no collision."""
     out: dict[str, dict[int, bool]] = {
         "missions that succeed": {r["seed"]: r["outcome"] == "success" for r in runs}
     }
@@ -168,9 +204,8 @@ def passes(runs: Sequence[dict[str, Any]], focus: str | None = None) -> dict[str
             and i <= WITHIN_ITERATIONS
             for r in runs
         }
-        follows = {seed: m >= GOOD_MEAN_REWARD for seed, m in _task_means(runs, focus, ref).items()}
-        if follows:
-            out[f"{ref}: mean reward >= {GOOD_MEAN_REWARD} in {focus}"] = follows
+    for measure, bar in expected(runs, focus).items():
+        out[measure] = {seed: met for seed, (_, met) in bar.seeds.items()}
     out["runs without a collision"] = {r["seed"]: r["safety"]["collisions"] == 0 for r in runs}
     return out
 
@@ -236,6 +271,7 @@ def report(runs: Sequence[dict[str, Any]], focus: str | None = None) -> list[tup
     if not n:
         return [("runs", "0")]
     c = counts(runs, focus)
+    bars = expected(runs, focus)
     rows = [("missions that succeed", share(*c["missions that succeed"]))]
     ended = collections.Counter(
         f"{t['name']} ({t['outcome']})"
@@ -258,24 +294,34 @@ def report(runs: Sequence[dict[str, Any]], focus: str | None = None) -> list[tup
                 f"{len(conv)}/{n}, within {WITHIN_ITERATIONS} iterations {within}; {_stats(conv)}",
             )
         )
-        means = _task_means(runs, focus, ref)
-        if means:
-            good = share(*c[f"{ref}: mean reward >= {GOOD_MEAN_REWARD} in {focus}"])
-            median = statistics.median(means.values())
+        mine = {b.task: (m, b) for m, b in bars.items() if b.dof == ref}
+        if focus not in mine and (means := _task_means(runs, focus, ref)):
             rows.append(
                 (
                     f"{ref}: mean reward in {focus}",
-                    f"median {median:.2f}, >= {GOOD_MEAN_REWARD} in {good}",
+                    f"median {statistics.median(means.values()):.2f}",
                 )
+            )
+        for task, (measure, b) in mine.items():
+            values = [v for v, _ in b.seeds.values() if v is not None]
+            median = f"median {statistics.median(values):.2f}, " if values else ""
+            rows.append(
+                (f"{ref}: mean reward in {task}", f"{median}>= {b.bar:g} in {share(*c[measure])}")
             )
     from missionkit.display import fixed
 
     walls = [w for r in runs if (w := r["safety"]["min_wall_distance_m"]) is not None]
     if walls:
         rows.append(("minimum wall distance", f"{fixed(min(walls), '.3f')} m"))
-    in_focus = _focus_values(runs, focus, "min_wall_distance_m")
-    if in_focus:
+    kept_off = {b.task: (m, b) for m, b in bars.items() if b.dof is None}
+    if focus not in kept_off and (in_focus := _focus_values(runs, focus, "min_wall_distance_m")):
         rows.append((f"minimum wall distance in {focus}", f"{fixed(min(in_focus), '.3f')} m"))
+    for task, (measure, b) in kept_off.items():
+        values = [v for v, _ in b.seeds.values() if v is not None]
+        least = f"{fixed(min(values), '.3f')} m, " if values else ""
+        rows.append(
+            (f"minimum wall distance in {task}", f"{least}> {b.bar:g} m in {share(*c[measure])}")
+        )
     # the learned DOFs' rewards count the frames that see the target: how long they did not
     unseen = _focus_values(runs, focus, "target_unseen_s")
     if unseen:
@@ -314,14 +360,12 @@ def failed(runs: Sequence[dict[str, Any]]) -> list[str]:
     return lines
 
 
-def poor(runs: Sequence[dict[str, Any]], focus: str) -> dict[str, list[tuple[int, float]]]:
-    """Per learned DOF, the runs (seed, mean reward) in which it earned less than
-    :data:`GOOD_MEAN_REWARD` in the ``focus`` task, worst first."""
-    out: dict[str, list[tuple[int, float]]] = {}
-    for ref in _refs(runs):
-        low = [
-            (int(s), m) for s, m in _task_means(runs, focus, ref).items() if m < GOOD_MEAN_REWARD
-        ]
+def poor(runs: Sequence[dict[str, Any]], focus: str | None = None) -> dict[str, list[Any]]:
+    """Per bar the tasks expect (:func:`expected`), the runs (seed, value) that did not meet
+    it, worst first (no value at all first)."""
+    out: dict[str, list[Any]] = {}
+    for measure, bar in expected(runs, focus).items():
+        low = [(int(seed), value) for seed, (value, met) in bar.seeds.items() if not met]
         if low:
-            out[ref] = sorted(low, key=lambda p: p[1])
+            out[measure] = sorted(low, key=lambda p: -math.inf if p[1] is None else p[1])
     return out

@@ -146,3 +146,5 @@ tasks:
           speed: 0.05
           loop: true
     until: [{duration: 240}]
+    expect:                      # as uris_follow's follow_circle: the learned policies
+      mean_reward: {tracking.x: 0.7, tracking.y: 0.7, tracking.z: 0.7}   # follow the target

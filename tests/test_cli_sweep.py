@@ -78,12 +78,13 @@ def test_a_sweep_runs_each_seed_as_run_would_and_reports_across_them(
     assert report["seeds"] == [0, 1, 2] and report["focus"] == "hold"
     assert report["interrupted"] is False and report["stopped"] is None
     # each succeeded; the learners that, 4.5 s into learning, earned a mean reward below
-    # 0.7 in the focus task are listed per DOF, worst first
+    # 0.7 in the focus task (the mission expects nothing) are listed per DOF, worst first
     assert report["failed"] == []
     for ref in runs[0]["learning"]:
         means = [(r["seed"], task_mean(r, "hold", ref)) for r in runs]
         low = sorted([(s, m) for s, m in means if m is not None and m < 0.7], key=lambda p: p[1])
-        assert [tuple(p) for p in report["poor"].get(ref, [])] == low
+        poor = report["poor"].get(f"{ref}: mean reward >= 0.7 in hold", [])
+        assert [tuple(p) for p in poor] == low
     assert report["report"]["missions that succeed"] == share(3, 3)
     assert report["report"]["collisions"] == "0"
     unseen = [t["target_unseen_s"] for r in runs for t in r["tasks"] if t["name"] == "hold"]
@@ -92,6 +93,30 @@ def test_a_sweep_runs_each_seed_as_run_would_and_reports_across_them(
     assert "missions that succeed" in output and "3/3" in output
     assert "warning" not in output  # --quiet
     assert str(out / "summaries.jsonl") in output
+
+
+def test_a_sweep_focuses_on_the_last_task_that_expects_something_and_counts_its_bars(
+    write_mission: Any, tmp_path: Path
+) -> None:
+    learn = {**SHORT[0], "expect": {"mean_reward": {"target_following.yaw": 0.99}}}
+    path = write_mission([learn, SHORT[1]])
+    out = tmp_path / "s"
+    code, output = invoke("sweep", path, "--seeds", "0-1", "--out", out, "--quiet")
+    assert code == 0, output  # a bar missed is a measure, not a failed run
+    report = json.loads((out / "report.json").read_text())
+    assert report["focus"] == "learn_yaw"
+    measure = "target_following.yaw: mean reward >= 0.99 in learn_yaw"
+    means = {
+        r["seed"]: task_mean(r, "learn_yaw", "target_following.yaw")
+        for r in lines(out / "summaries.jsonl")
+    }
+    low = sorted(
+        [(s, m) for s, m in means.items() if m is not None and m < 0.99], key=lambda p: p[1]
+    )
+    assert low  # 3 s into learning from scratch
+    assert [tuple(p) for p in report["poor"][measure]] == low
+    assert f"not met: {measure}, in {len(low)} run" in output
+    assert list(report["poor"]) == [measure]  # x, greedy in hold, is held to no bar
 
 
 def test_failing_seeds_exit_1_and_say_how_to_run_them_again(

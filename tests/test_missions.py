@@ -7,6 +7,7 @@ full missions run here; the many-seed statistics are in ``benchmarks/reproduce.p
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -19,6 +20,20 @@ from missionkit.telemetry import read_telemetry
 MISSIONS = Path(__file__).resolve().parent.parent / "missions"
 EXAMPLES = sorted((MISSIONS.parent / "examples").glob("*.yaml"))
 PAPER_ITERATIONS = 350  # 000 §IV: URIS X in 350 iterations, yaw in 200; ODIN under 350
+
+
+def expectations(summary: dict[str, Any], task: str) -> dict[str, bool]:
+    """What the task's last attempt recorded of its ``expect`` bars: measure -> met."""
+    last = [t for t in summary["tasks"] if t["name"] == task][-1]
+    return {e["measure"]: e["met"] for e in last.get("expect", ())}
+
+
+@pytest.mark.parametrize(
+    ("mission", "task"),
+    [("uris_follow", "follow_circle"), ("uris_wall", "target_close"), ("odin_follow", "follow")],
+)
+def test_a_sweep_of_a_shipped_mission_focuses_on_its_test(mission: str, task: str) -> None:
+    assert load_mission(MISSIONS / f"{mission}.yaml").mission.focus_task() == task
 
 
 @pytest.mark.parametrize("seed", [0, 1, 2])
@@ -38,6 +53,10 @@ def test_uris_follow_learns_follows_and_recovers(seed: int) -> None:
         # After learning, the greedy policy follows the circling target.
         mean = task_mean(s, "follow_circle", ref)
         assert mean is not None and mean >= 0.7, (ref, mean)
+    assert expectations(s, "follow_circle") == {
+        "target_following.x: mean reward >= 0.7": True,
+        "target_following.yaw: mean reward >= 0.7": True,
+    }
     recover = next(t for t in s["tasks"] if t["name"] == "recover")
     assert recover["outcome"] == "success" and recover["reason"].startswith("target seen")
     assert s["safety"]["collisions"] == 0
@@ -86,6 +105,7 @@ def test_uris_wall_repulsion_stops_the_backing_vehicle(tmp_path: Path) -> None:
         ]
         assert least == pytest.approx(min(walls), abs=1e-6), name
     assert tasks["target_close"] > 0.05
+    assert expectations(s, "target_close") == {"minimum wall distance > 0.05 m": True}
     last = np.array(cols["task"]) == "target_close"
     tail = np.flatnonzero(last)[-50:]  # the last 15 s of the test
 
@@ -114,6 +134,7 @@ def test_odin_follow_learns_x_y_and_z(seed: int) -> None:
         # The learned policies then follow the target along its way-points.
         mean = task_mean(s, "follow", ref)
         assert mean is not None and mean >= 0.7, (ref, mean)
+    assert list(expectations(s, "follow").values()) == [True, True, True]
     assert s["safety"]["collisions"] == 0
 
 

@@ -194,6 +194,39 @@ def test_a_failed_task_is_retried_from_its_start(write_mission: Any, tmp_path: P
     )
 
 
+def test_a_task_records_whether_it_met_what_it_expects(write_mission: Any) -> None:
+    """Each bar against the task's own measure; a bar missed does not fail the task."""
+    expect = {"mean_reward": {YAW: -1.0, "target_following.x": 1.0}, "min_wall_distance": 50.0}
+    path = write_mission(
+        [
+            {**LEARN_YAW[0], "until": [{"duration": 3.0}]},
+            {"name": "hold", "until": [{"duration": 1.5}], "expect": expect},
+        ]
+    )
+    result = MissionRun(load_mission(path), RunOptions()).run()
+    assert result.outcome == "success"
+    learn, hold = result.summary["tasks"]
+    assert "expect" not in learn
+    got = {e["measure"]: e for e in hold["expect"]}
+    assert list(got) == [
+        f"{YAW}: mean reward >= -1",
+        "target_following.x: mean reward >= 1",
+        "minimum wall distance > 50 m",
+    ]
+    for ref, bar in expect["mean_reward"].items():
+        e = got[f"{ref}: mean reward >= {bar:g}"]
+        assert (e["dof"], e["bar"], e["value"]) == (ref, bar, hold["mean_reward"][ref])
+        assert e["met"] == (e["value"] >= bar)
+    assert got[f"{YAW}: mean reward >= -1"]["met"]  # no mean is below the worst reward
+    wall = got["minimum wall distance > 50 m"]
+    assert (wall["value"], wall["met"]) == (hold["min_wall_distance_m"], False)
+    console = Console(record=True, width=200)
+    console.print(summary_table(result.summary))
+    text = console.export_text()
+    assert "expected: yaw >= -1 ✓" in text
+    assert f"minimum wall distance > 50 m ✗ {wall['value']:.3g}" in text
+
+
 def test_a_retry_that_relearns_starts_the_learning_dofs_over(
     write_mission: Any, tmp_path: Path
 ) -> None:

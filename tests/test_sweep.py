@@ -17,8 +17,10 @@ from missionkit.sweep import (
     compare,
     counts,
     difference,
+    expected,
     failed,
     interval,
+    poor,
     report,
     share,
     sign_test,
@@ -212,3 +214,50 @@ def test_the_report_names_the_runs_a_failure_restarted() -> None:
     assert rows["runs restarted (on_failure: restart_from)"] == "2 (1, 4)"
     assert rows["tasks that did not succeed"] == "learn (failure): 2"
     assert "runs restarted (on_failure: restart_from)" not in dict(report(runs[:1], "follow"))
+
+
+def _expecting(seed: int, x: float | None, wall: float) -> dict[str, Any]:
+    """A run whose follow task expected f.x >= 0.7 and 0.1 m off the wall."""
+    summary = _summary(seed, True, 100, 0.0 if x is None else x)
+    bars = [
+        {"measure": "f.x: mean reward >= 0.7", "dof": "f.x", "bar": 0.7, "value": x},
+        {"measure": "minimum wall distance > 0.1 m", "bar": 0.1, "value": wall},
+    ]
+    for e in bars:
+        e["met"] = e["value"] is not None and e["value"] >= e["bar"]
+    summary["tasks"][0]["expect"] = bars
+    return summary
+
+
+def test_a_sweep_counts_the_bars_its_tasks_expect() -> None:
+    runs = [_expecting(0, 0.9, 0.3), _expecting(1, 0.5, 0.05), _expecting(2, None, 0.2)]
+    bars = expected(runs, "follow")
+    assert list(bars) == [
+        "f.x: mean reward >= 0.7 in follow",
+        "minimum wall distance > 0.1 m in follow",
+    ]
+    assert bars["f.x: mean reward >= 0.7 in follow"].seeds == {
+        0: (0.9, True),
+        1: (0.5, False),
+        2: (None, False),
+    }
+    assert counts(runs)["minimum wall distance > 0.1 m in follow"] == (2, 3)  # no focus needed
+    rows = dict(report(runs, "follow"))
+    assert rows["f.x: mean reward in follow"] == f"median 0.70, >= 0.7 in {share(1, 3)}"
+    assert rows["minimum wall distance in follow"] == f"0.050 m, > 0.1 m in {share(2, 3)}"
+    # the runs that missed each bar, worst first: no value at all before a low one
+    assert poor(runs, "follow") == {
+        "f.x: mean reward >= 0.7 in follow": [(2, None), (1, 0.5)],
+        "minimum wall distance > 0.1 m in follow": [(1, 0.05)],
+    }
+
+
+def test_runs_that_expect_nothing_are_held_to_07_in_the_focus_task() -> None:
+    """A mission without ``expect``, or summaries from before it."""
+    runs = [_summary(s, True, 100, m) for s, m in enumerate([0.9, 0.2, 0.75])]
+    assert counts(runs, "follow")["f.x: mean reward >= 0.7 in follow"] == (2, 3)
+    assert poor(runs, "follow") == {"f.x: mean reward >= 0.7 in follow": [(1, 0.2)]}
+    rows = dict(report(runs, "follow"))
+    assert rows["f.x: mean reward in follow"] == f"median 0.75, >= 0.7 in {share(2, 3)}"
+    assert rows["minimum wall distance"] == "0.500 m"
+    assert expected(runs) == {}  # and no bar without a focus

@@ -423,6 +423,7 @@ class _Checker:
         if task.timeout is not None:
             for j, cond in enumerate(task.until):
                 self.reachable(cond, task.timeout, (*path, "until", j))
+        self.expect(path, task, listed_in)
         self.events(path, task)
 
     def failure_handling(self, path: Path, task: Task) -> None:
@@ -486,14 +487,7 @@ class _Checker:
                 if isinstance(cond.converged, str)
                 else (cond.converged.dof, (*at, "converged", "dof"))
             )
-            known = self.dof_ref(ref, at) and self.active_in(task, ref, at)
-            if known and listed_in.get(ref) == "idle":
-                self.add(
-                    at,
-                    f"'{ref}' is idle in this task: it proposes nothing, so its rewards say "
-                    "nothing of its learning",
-                )
-            elif known:
+            if self.acting(task, ref, at, listed_in, "its learning"):
                 self.threshold(cond, at)
         elif isinstance(cond, TargetSeenCond):
             self.camera("target_seen", (*at, "target_seen"))
@@ -504,6 +498,29 @@ class _Checker:
         elif isinstance(cond, AllCond):
             for k, part in enumerate(cond.all):
                 self.condition((*at, "all", k), task, part, listed_in)
+
+    def acting(self, task: Task, ref: str, at: Path, listed_in: dict[str, str], what: str) -> bool:
+        """Whether ``ref`` names a sonql DOF that acts in ``task``, so that its rewards there
+        say something of ``what``."""
+        if not (self.dof_ref(ref, at) and self.active_in(task, ref, at)):
+            return False
+        if listed_in.get(ref) == "idle":
+            self.add(
+                at,
+                f"'{ref}' is idle in this task: it proposes nothing, so its rewards say "
+                f"nothing of {what}",
+            )
+            return False
+        return True
+
+    def expect(self, path: Path, task: Task, listed_in: dict[str, str]) -> None:
+        """The DOFs whose mean reward a task expects act in it (they earn rewards there)."""
+        if task.expect is None:
+            return
+        for ref, bar in task.expect.mean_reward.items():
+            at = (*path, "expect", "mean_reward", ref)
+            if self.acting(task, ref, at, listed_in, "the task"):
+                self.earnable(ref, bar, at, "the bar")
 
     def events(self, path: Path, task: Task) -> None:
         """A task's scripted events: each what it carries, and not after the task's end."""
@@ -544,7 +561,13 @@ class _Checker:
     def threshold(self, cond: ConvergedCond, path: Path) -> None:
         """A convergence threshold above the DOF's best reward can never be reached."""
         spec = cond.spec
-        name, dof = spec.dof.rsplit(".", 1)
+        if "threshold" in spec.model_fields_set:
+            path = (*path[:-1], "threshold")
+        self.earnable(spec.dof, spec.threshold, path, "the threshold")
+
+    def earnable(self, ref: str, mean: float, path: Path, what: str) -> None:
+        """A mean reward above the best reward of the DOF ``ref`` can never be earned."""
+        name, dof = ref.rsplit(".", 1)
         behavior = self.m.behaviors[name]
         assert isinstance(behavior, SonqlBehavior)  # dof_ref said so
         reward = behavior.dofs[cast(Dof, dof)].reward
@@ -553,13 +576,11 @@ class _Checker:
             + [reward.default]
             + ([] if reward.lost is None else [reward.lost])
         )
-        if spec.threshold > best:
-            if "threshold" in spec.model_fields_set:
-                path = (*path[:-1], "threshold")
+        if mean > best:
             self.add(
                 path,
-                f"the mean reward can never reach the threshold {_g(spec.threshold)}: "
-                f"'{spec.dof}' earns at most {_g(best)}",
+                f"the mean reward can never reach {what} {_g(mean)}: '{ref}' earns at most "
+                f"{_g(best)}",
             )
 
     def reachable(self, cond: BaseModel, timeout: float, path: Path) -> None:

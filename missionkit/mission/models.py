@@ -619,6 +619,22 @@ OnFailure = Annotated[
 ]
 
 
+class Expect(StrictModel):
+    """What a task should show when it has run: the bars of the experiment it stands for
+    (the papers' "follows with mean reward >= 0.7", "stays off the wall"). A run records
+    whether each was met; ``missionkit sweep`` counts them over the seeds. They measure the
+    task and do not end it: a task that ran but missed one still succeeds."""
+
+    mean_reward: dict[DofRef, Annotated[float, Field(allow_inf_nan=False)]] = Field(
+        {},
+        description="Per learned DOF (behavior.dof), the least mean reward it should earn "
+        "over the task.",
+    )
+    min_wall_distance: NonNegFloat | None = Field(
+        None, description="The vehicle should stay farther than this from the wall (m)."
+    )
+
+
 class Task(StrictModel):
     """One phase of the deliberative sequence."""
 
@@ -669,6 +685,10 @@ class Task(StrictModel):
         "there, up to 'times' times (the tasks it goes back over that say 'relearn' learn "
         "from fresh weights, each DOF from the first such task's start).",
     )
+    expect: Expect | None = Field(
+        None,
+        description="What the task should show (counted by sweeps; it does not end the task).",
+    )
 
     def dof_mode(self, ref: str) -> DofMode:
         """What the sonql DOF ``behavior.dof`` does in this task (greedy unless listed)."""
@@ -696,6 +716,11 @@ class Mission(StrictModel):
     priority: list[str] = Field(min_length=1, description="Behavior names, highest first.")
     coordinator: Coordinator = Field(Coordinator())
     tasks: list[Task] = Field(min_length=1)
+
+    def focus_task(self) -> str:
+        """The task whose measures show the learned policies at work (a sweep's default
+        focus): the last that says what it should show (``expect``), else the last."""
+        return next((t.name for t in reversed(self.tasks) if t.expect), self.tasks[-1].name)
 
     def learned_dofs(self) -> list[str]:
         """``behavior.dof`` of every DOF a sonql behavior learns, in the file's order (a
