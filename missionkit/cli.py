@@ -592,6 +592,8 @@ def _print_sweep(doc: dict[str, Any], target: Path) -> None:
     from rich.table import Table
 
     from missionkit.display import number
+    from missionkit.mission.models import mean_reward_measure
+    from missionkit.sweep import GOOD_MEAN_REWARD
 
     seeds = doc["seeds"]
     stopped = doc.get("stopped", INTERRUPTED if doc["interrupted"] else None)  # older reports
@@ -613,8 +615,10 @@ def _print_sweep(doc: dict[str, Any], target: Path) -> None:
     if len(doc["failed"]) > 20:
         out.print(f"... and {len(doc['failed']) - 20} more (report.json)")
     for measure, low in doc["poor"].items():
-        worst = ", ".join(f"{seed} ({number(v)})" for seed, v in low[:8])
+        worst = ", ".join(f"{seed} ({number(v, '.3f')})" for seed, v in low[:8])
         more = ", ..." if len(low) > 8 else ""
+        if ":" not in measure:  # a report from before `expect`: keyed by the DOF
+            measure = f"{mean_reward_measure(measure, GOOD_MEAN_REWARD)} in {doc['focus']}"
         out.print(f"not met: {escape(measure)}, in {_count(len(low), 'run')}: seeds {worst}{more}")
         out.print(f"  the worst: {replay(low[0][0])}")
     out.print(f"summaries: {escape(str(target / 'summaries.jsonl'))}")

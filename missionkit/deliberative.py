@@ -11,7 +11,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Any, Literal
+from typing import Literal, NotRequired, TypedDict
 
 from missionkit.behaviors.learned import RewardWindow
 from missionkit.coordination import priority_for
@@ -38,6 +38,17 @@ from missionkit.mission.models import (
 )
 
 TaskOutcome = Literal["success", "failure", "aborted", "interrupted"]
+
+
+class Verdict(TypedDict):
+    """One bar of a task's ``expect`` as a run measured it (the summary's ``tasks[i].expect``
+    entries): ``measure`` names it as a sweep counts it (with the task's name added)."""
+
+    measure: str
+    bar: float
+    value: float | None
+    met: bool | None
+    dof: NotRequired[str]  # a mean reward's DOF (a wall distance has none)
 
 
 @dataclass
@@ -181,34 +192,26 @@ class ActiveTask:
         """The mean reward over this task of each learned DOF that acts in it (and got one)."""
         return {ref: round(t / n, 4) for ref, (t, n) in self._reward_sums.items()}
 
-    def expectations(self) -> list[dict[str, Any]]:
-        """Each of the task's ``expect`` bars as the run met it or not: ``measure`` (what a
-        sweep counts it as, with the task's name), ``bar``, ``value`` (None: nothing to
-        measure, not met), ``met``, and the ``dof`` of a mean reward."""
+    @property
+    def least_wall(self) -> float | None:
+        """The least hull-to-wall distance over the task's steps (m; None before a step)."""
+        return round(self.min_wall, 6) if self.steps else None
+
+    def expectations(self, judged: bool = True) -> list[Verdict]:
+        """Each of the task's ``expect`` bars with the value measured; ``met`` is None when
+        the task was not ``judged`` (cut short by a signal or a crash: a bar over part of a
+        task says nothing of it), else False when there was nothing to measure."""
         expect = self.task.expect
         if expect is None:
             return []
+
         means = self.mean_rewards()
-        out: list[dict[str, Any]] = [
-            {
-                "measure": f"{ref}: mean reward >= {bar:g}",
-                "dof": ref,
-                "bar": bar,
-                "value": (v := means.get(ref)),
-                "met": v is not None and v >= bar,
-            }
-            for ref, bar in expect.mean_reward.items()
-        ]
-        if (bar := expect.min_wall_distance) is not None:
-            wall = round(self.min_wall, 6) if self.steps else None
-            out.append(
-                {
-                    "measure": f"minimum wall distance > {bar:g} m",
-                    "bar": bar,
-                    "value": wall,
-                    "met": wall is not None and wall > bar,
-                }
-            )
+        out = []
+        for measure, bar, dof in expect.bars():
+            value = self.least_wall if dof is None else means.get(dof)
+            met = value is not None and (value > bar if dof is None else value >= bar)
+            v = Verdict(measure=measure, bar=bar, value=value, met=met if judged else None)
+            out.append(v if dof is None else Verdict(**v, dof=dof))
         return out
 
     def holds(self, cond: Condition, t: float, facts: StepFacts) -> str | None:

@@ -146,11 +146,17 @@ def _short(ref: str, refs: list[str]) -> str:
 
 
 def _expected(task: dict[str, Any], refs: list[str]) -> list[tuple[str, str]]:
-    """The task's ``expect`` bars, each marked met or not (with the value that missed)."""
+    """The task's ``expect`` bars, each marked met or not (with the value that missed), or
+    not judged (the task was cut short)."""
     parts: list[tuple[str, str]] = []
     for e in task.get("expect", ()):
         what = f"{_short(e['dof'], refs)} >= {e['bar']:g}" if "dof" in e else e["measure"]
-        mark, style = ("✓", "green") if e["met"] else (f"✗ {number(e['value'], '.3g')}", "red")
+        if e["met"] is None:
+            mark, style = "not judged (cut short)", "dim"
+        elif e["met"]:
+            mark, style = "✓", "green"
+        else:
+            mark, style = f"✗ {number(e['value'], '.3f')}", "red"
         parts += [("\nexpected: " if not parts else ", ", ""), (f"{what} {mark}", style)]
     return parts
 

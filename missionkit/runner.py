@@ -370,7 +370,7 @@ class MissionRun:
             "duration_s": round(self.t - task.start_s, 6),
             "steps": task.steps,
             "collisions": task.collisions,
-            "min_wall_distance_m": round(task.min_wall, 6) if task.steps else None,
+            "min_wall_distance_m": task.least_wall,
         }
         if self.camera is not None:  # the learned DOFs' rewards count the frames that see it
             result["target_unseen_s"] = round(task.unseen_steps * self.period, 6)
@@ -378,7 +378,8 @@ class MissionRun:
         means = task.mean_rewards()
         if means:
             result["mean_reward"] = means
-        expected = task.expectations()
+        # a task cut short by a signal or a crash is not judged by what it expects
+        expected = task.expectations(judged=end.outcome != "interrupted" and self.error is None)
         if expected:
             result["expect"] = expected
         self.task_results.append(result)
@@ -661,6 +662,14 @@ class MissionRun:
             "behavior_period_s": self.period,
             "weights": None if self.options.weights is None else str(self.options.weights),
             "tasks": self.task_results,
+            # every bar the mission's tasks expect, as a sweep names them: it counts them
+            # over the runs that reach each task, and holds a mission that declares none to
+            # 0.7 in its focus task
+            "expects": [
+                f"{measure} in {t.name}"
+                for t in self.mission.tasks
+                for measure, _, _ in (t.expect.bars() if t.expect else ())
+            ],
             "restarts": self.restarts,
             **({"error": self.error} if self.error is not None else {}),
             "learning": learning,

@@ -16,7 +16,11 @@ from collections.abc import Iterable, Iterator, Sequence
 from concurrent.futures import ProcessPoolExecutor
 from typing import TYPE_CHECKING, Any, NamedTuple
 
-from missionkit.mission.models import CONVERGENCE_THRESHOLD, CONVERGENCE_WINDOW
+from missionkit.mission.models import (
+    CONVERGENCE_THRESHOLD,
+    CONVERGENCE_WINDOW,
+    mean_reward_measure,
+)
 
 if TYPE_CHECKING:
     from missionkit.mission.loader import LoadedMission
@@ -164,20 +168,53 @@ class Bar(NamedTuple):
     bar: float
     seeds: dict[int, tuple[float | None, bool]]
 
+    def row(self, passed: tuple[int, int]) -> tuple[str, str]:
+        """The report's row: the value over the runs (median, or least) and the count."""
+        values = [v for v, _ in self.seeds.values() if v is not None]
+        if self.dof is None:
+            from missionkit.display import fixed
+
+            label, stat = f"minimum wall distance in {self.task}", "> {:g} m"
+            value = f"{fixed(min(values), '.3f')} m, " if values else ""
+        else:
+            label, stat = f"{self.dof}: mean reward in {self.task}", ">= {:g}"
+            value = f"median {statistics.median(values):.2f}, " if values else ""
+        return label, f"{value}{stat.format(self.bar)} in {share(*passed)}"
+
 
 def expected(runs: Sequence[dict[str, Any]], focus: str | None = None) -> dict[str, Bar]:
     """Per measure (``"target_following.x: mean reward >= 0.7 in follow_circle"``), the bar
-    of a task's ``expect`` over the runs (the last attempt of each task). Runs that record
-    none (a mission without ``expect``, a summary from before it) are held to
+    of a task's ``expect`` over the runs that reached the task and judged it (not cut
+    short): a mean reward of its last attempt, the least wall distance of all of them. Runs
+    of a mission that declares no bar (or from before ``expect``) are held to
     :data:`GOOD_MEAN_REWARD` for every learned DOF in the ``focus`` task."""
+    if not any(r.get("expects") for r in runs):
+        return _held_to_good(runs, focus)
     out: dict[str, Bar] = {}
     for r in runs:
-        for t in {t["name"]: t for t in r["tasks"]}.values():
+        attempts: dict[tuple[str, str], list[dict[str, Any]]] = {}
+        for t in r["tasks"]:
             for e in t.get("expect", ()):
-                measure = f"{e['measure']} in {t['name']}"
-                bar = out.setdefault(measure, Bar(t["name"], e.get("dof"), e["bar"], {}))
-                bar.seeds[r["seed"]] = (e["value"], bool(e["met"]))
-    if out or focus is None:
+                attempts.setdefault((t["name"], e["measure"]), []).append(e)
+        for (task, measure), es in attempts.items():
+            last = es[-1]
+            if last["met"] is None:  # cut short by a signal or a crash: not judged
+                continue
+            bar = out.setdefault(
+                f"{measure} in {task}", Bar(task, last.get("dof"), last["bar"], {})
+            )
+            if bar.dof is None:
+                walls = [e["value"] for e in es if e["value"] is not None]
+                seen = (min(walls) if walls else None, all(e["met"] for e in es))
+            else:
+                seen = (last["value"], bool(last["met"]))
+            bar.seeds[r["seed"]] = seen
+    return out
+
+
+def _held_to_good(runs: Sequence[dict[str, Any]], focus: str | None) -> dict[str, Bar]:
+    out: dict[str, Bar] = {}
+    if focus is None:
         return out
     for ref in _refs(runs):
         means = _task_means(runs, focus, ref)
@@ -185,7 +222,7 @@ def expected(runs: Sequence[dict[str, Any]], focus: str | None = None) -> dict[s
             seeds: dict[int, tuple[float | None, bool]] = {
                 seed: (m, m >= GOOD_MEAN_REWARD) for seed, m in means.items()
             }
-            out[f"{ref}: mean reward >= {GOOD_MEAN_REWARD:g} in {focus}"] = Bar(
+            out[f"{mean_reward_measure(ref, GOOD_MEAN_REWARD)} in {focus}"] = Bar(
                 focus, ref, GOOD_MEAN_REWARD, seeds
             )
     return out
@@ -266,7 +303,7 @@ def _seeds(seeds: list[int], most: int = 8) -> str:
 def report(runs: Sequence[dict[str, Any]], focus: str | None = None) -> list[tuple[str, str]]:
     """(measure, value) rows over the runs of one mission: outcomes, each learned DOF's
     iterations to converge and mean reward in the ``focus`` task (where the learned policy
-    is put to work), safety and speed."""
+    is put to work), each bar the tasks expect (:func:`expected`), safety and speed."""
     n = len(runs)
     if not n:
         return [("runs", "0")]
@@ -294,34 +331,20 @@ def report(runs: Sequence[dict[str, Any]], focus: str | None = None) -> list[tup
                 f"{len(conv)}/{n}, within {WITHIN_ITERATIONS} iterations {within}; {_stats(conv)}",
             )
         )
-        mine = {b.task: (m, b) for m, b in bars.items() if b.dof == ref}
+        mine = {b.task: b.row(c[m]) for m, b in bars.items() if b.dof == ref}
         if focus not in mine and (means := _task_means(runs, focus, ref)):
-            rows.append(
-                (
-                    f"{ref}: mean reward in {focus}",
-                    f"median {statistics.median(means.values()):.2f}",
-                )
-            )
-        for task, (measure, b) in mine.items():
-            values = [v for v, _ in b.seeds.values() if v is not None]
-            median = f"median {statistics.median(values):.2f}, " if values else ""
-            rows.append(
-                (f"{ref}: mean reward in {task}", f"{median}>= {b.bar:g} in {share(*c[measure])}")
-            )
+            median = f"median {statistics.median(means.values()):.2f}"
+            rows.append((f"{ref}: mean reward in {focus}", median))
+        rows += mine.values()
     from missionkit.display import fixed
 
     walls = [w for r in runs if (w := r["safety"]["min_wall_distance_m"]) is not None]
     if walls:
         rows.append(("minimum wall distance", f"{fixed(min(walls), '.3f')} m"))
-    kept_off = {b.task: (m, b) for m, b in bars.items() if b.dof is None}
+    kept_off = {b.task: b.row(c[m]) for m, b in bars.items() if b.dof is None}
     if focus not in kept_off and (in_focus := _focus_values(runs, focus, "min_wall_distance_m")):
         rows.append((f"minimum wall distance in {focus}", f"{fixed(min(in_focus), '.3f')} m"))
-    for task, (measure, b) in kept_off.items():
-        values = [v for v, _ in b.seeds.values() if v is not None]
-        least = f"{fixed(min(values), '.3f')} m, " if values else ""
-        rows.append(
-            (f"minimum wall distance in {task}", f"{least}> {b.bar:g} m in {share(*c[measure])}")
-        )
+    rows += kept_off.values()
     # the learned DOFs' rewards count the frames that see the target: how long they did not
     unseen = _focus_values(runs, focus, "target_unseen_s")
     if unseen:
@@ -360,10 +383,12 @@ def failed(runs: Sequence[dict[str, Any]]) -> list[str]:
     return lines
 
 
-def poor(runs: Sequence[dict[str, Any]], focus: str | None = None) -> dict[str, list[Any]]:
+def poor(
+    runs: Sequence[dict[str, Any]], focus: str | None = None
+) -> dict[str, list[tuple[int, float | None]]]:
     """Per bar the tasks expect (:func:`expected`), the runs (seed, value) that did not meet
     it, worst first (no value at all first)."""
-    out: dict[str, list[Any]] = {}
+    out: dict[str, list[tuple[int, float | None]]] = {}
     for measure, bar in expected(runs, focus).items():
         low = [(int(seed), value) for seed, (value, met) in bar.seeds.items() if not met]
         if low:

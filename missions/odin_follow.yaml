@@ -147,4 +147,4 @@ tasks:
           loop: true
     until: [{duration: 240}]
     expect:                      # as uris_follow's follow_circle: the learned policies
-      mean_reward: {tracking.x: 0.7, tracking.y: 0.7, tracking.z: 0.7}   # follow the target
+      mean_reward: {tracking: {x: 0.7, y: 0.7, z: 0.7}}   # follow the target

@@ -152,5 +152,4 @@ tasks:
     until: [{duration: 180}]
     expect:                      # the issue's bar, after 001 Fig. 13: the learned policies
       mean_reward:               # follow the circling target; `missionkit sweep` counts it
-        target_following.x: 0.7
-        target_following.yaw: 0.7
+        target_following: {x: 0.7, yaw: 0.7}

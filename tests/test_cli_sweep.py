@@ -98,7 +98,7 @@ def test_a_sweep_runs_each_seed_as_run_would_and_reports_across_them(
 def test_a_sweep_focuses_on_the_last_task_that_expects_something_and_counts_its_bars(
     write_mission: Any, tmp_path: Path
 ) -> None:
-    learn = {**SHORT[0], "expect": {"mean_reward": {"target_following.yaw": 0.99}}}
+    learn = {**SHORT[0], "expect": {"mean_reward": {"target_following": {"yaw": 0.99}}}}
     path = write_mission([learn, SHORT[1]])
     out = tmp_path / "s"
     code, output = invoke("sweep", path, "--seeds", "0-1", "--out", out, "--quiet")
@@ -117,6 +117,12 @@ def test_a_sweep_focuses_on_the_last_task_that_expects_something_and_counts_its_
     assert [tuple(p) for p in report["poor"][measure]] == low
     assert f"not met: {measure}, in {len(low)} run" in output
     assert list(report["poor"]) == [measure]  # x, greedy in hold, is held to no bar
+    # a report from before `expect` listed the runs below 0.7 in the focus task per DOF
+    old = report | {"poor": {"target_following.yaw": report["poor"][measure]}}
+    (out / "report.json").write_text(json.dumps(old))
+    code, shown = invoke("show", out)
+    assert code == 0
+    assert "not met: target_following.yaw: mean reward >= 0.7 in learn_yaw, in" in shown
 
 
 def test_failing_seeds_exit_1_and_say_how_to_run_them_again(

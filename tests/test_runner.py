@@ -196,7 +196,11 @@ def test_a_failed_task_is_retried_from_its_start(write_mission: Any, tmp_path: P
 
 def test_a_task_records_whether_it_met_what_it_expects(write_mission: Any) -> None:
     """Each bar against the task's own measure; a bar missed does not fail the task."""
-    expect = {"mean_reward": {YAW: -1.0, "target_following.x": 1.0}, "min_wall_distance": 50.0}
+    bars = {YAW: -1.0, "target_following.x": 1.0}
+    expect = {
+        "mean_reward": {"target_following": {"yaw": -1.0, "x": 1.0}},
+        "min_wall_distance": 50.0,
+    }
     path = write_mission(
         [
             {**LEARN_YAW[0], "until": [{"duration": 3.0}]},
@@ -213,7 +217,7 @@ def test_a_task_records_whether_it_met_what_it_expects(write_mission: Any) -> No
         "target_following.x: mean reward >= 1",
         "minimum wall distance > 50 m",
     ]
-    for ref, bar in expect["mean_reward"].items():
+    for ref, bar in bars.items():
         e = got[f"{ref}: mean reward >= {bar:g}"]
         assert (e["dof"], e["bar"], e["value"]) == (ref, bar, hold["mean_reward"][ref])
         assert e["met"] == (e["value"] >= bar)
@@ -224,7 +228,15 @@ def test_a_task_records_whether_it_met_what_it_expects(write_mission: Any) -> No
     console.print(summary_table(result.summary))
     text = console.export_text()
     assert "expected: yaw >= -1 ✓" in text
-    assert f"minimum wall distance > 50 m ✗ {wall['value']:.3g}" in text
+    assert f"minimum wall distance > 50 m ✗ {wall['value']:.3f}" in text
+    assert result.summary["expects"] == [f"{m} in hold" for m in got]
+    # a task cut short (a signal, the sweep's cap) is not judged
+    cut = MissionRun(load_mission(path), RunOptions(max_sim_time=3.9)).run()
+    assert cut.outcome == "interrupted"
+    assert [e["met"] for e in cut.summary["tasks"][-1]["expect"]] == [None, None, None]
+    console = Console(record=True, width=200)
+    console.print(summary_table(cut.summary))
+    assert "yaw >= -1 not judged (cut short)" in console.export_text()
 
 
 def test_a_retry_that_relearns_starts_the_learning_dofs_over(

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import copy
 import pickle
 from typing import Any, Literal
 
@@ -226,6 +227,7 @@ def _expecting(seed: int, x: float | None, wall: float) -> dict[str, Any]:
     for e in bars:
         e["met"] = e["value"] is not None and e["value"] >= e["bar"]
     summary["tasks"][0]["expect"] = bars
+    summary["expects"] = [f"{e['measure']} in follow" for e in bars]
     return summary
 
 
@@ -250,6 +252,26 @@ def test_a_sweep_counts_the_bars_its_tasks_expect() -> None:
         "f.x: mean reward >= 0.7 in follow": [(2, None), (1, 0.5)],
         "minimum wall distance > 0.1 m in follow": [(1, 0.05)],
     }
+
+
+def test_a_bar_over_attempts_and_runs_that_never_judged_it() -> None:
+    """A retried task: its last mean reward, the least wall distance of every attempt. A
+    task cut short is not judged; a run that never reached it is not counted, and the 0.7
+    of a mission without bars does not stand in for them."""
+    retried = _expecting(0, 0.9, 0.3)
+    first = copy.deepcopy(retried["tasks"][0])
+    first["expect"][0] |= {"value": 0.1, "met": False}
+    first["expect"][1] |= {"value": 0.08, "met": False}
+    retried["tasks"].insert(0, first)
+    cut = _expecting(1, 0.9, 0.3)
+    for e in cut["tasks"][0]["expect"]:
+        e["met"] = None
+    unreached = _expecting(2, 0.9, 0.3)
+    unreached["tasks"] = []
+    bars = expected([retried, cut, unreached], "follow")
+    assert bars["f.x: mean reward >= 0.7 in follow"].seeds == {0: (0.9, True)}
+    assert bars["minimum wall distance > 0.1 m in follow"].seeds == {0: (0.08, False)}
+    assert expected([cut, unreached], "follow") == {}
 
 
 def test_runs_that_expect_nothing_are_held_to_07_in_the_focus_task() -> None:

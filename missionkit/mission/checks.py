@@ -517,13 +517,15 @@ class _Checker:
         """The DOFs whose mean reward a task expects act in it (they earn rewards there)."""
         if task.expect is None:
             return
-        if not task.expect.mean_reward and task.expect.min_wall_distance is None:
+        bars = task.expect.mean_rewards()
+        if not bars and task.expect.min_wall_distance is None:
             self.warn(
                 (*path, "expect"),
-                "it expects nothing: give it 'mean_reward' or 'min_wall_distance'",
+                "it expects nothing, yet a sweep focuses on it: give it 'mean_reward' or "
+                "'min_wall_distance'",
             )
-        for ref, bar in task.expect.mean_reward.items():
-            at = (*path, "expect", "mean_reward", ref)
+        for ref, bar in bars.items():
+            at = (*path, "expect", "mean_reward", *ref.split("."))
             if self.acting(task, ref, at, listed_in, "the task"):
                 self.earnable(ref, bar, at, "the bar")
 

@@ -619,20 +619,40 @@ OnFailure = Annotated[
 ]
 
 
+def mean_reward_measure(ref: str, bar: float) -> str:
+    """How a run and a sweep name the bar "DOF ``ref`` earns a mean reward of ``bar`` or
+    more" (one spelling, so that sweeps made with and without ``expect`` compare)."""
+    return f"{ref}: mean reward >= {bar:g}"
+
+
 class Expect(StrictModel):
     """What a task should show when it has run: the bars of the experiment it stands for
-    (the papers' "follows with mean reward >= 0.7", "stays off the wall"). A run records
-    whether each was met; ``missionkit sweep`` counts them over the seeds. They measure the
-    task and do not end it: a task that ran but missed one still succeeds."""
+    (how well a learned policy follows, how far the vehicle keeps off the wall). A run
+    records whether each was met; ``missionkit sweep`` counts them over the seeds. They
+    measure the task and do not end it: a task that ran but missed one still succeeds."""
 
-    mean_reward: dict[DofRef, Annotated[float, Field(allow_inf_nan=False)]] = Field(
+    mean_reward: dict[Name, dict[Dof, Annotated[float, Field(allow_inf_nan=False)]]] = Field(
         {},
-        description="Per learned DOF (behavior.dof), the least mean reward it should earn "
-        "over the task.",
+        description="Per learned behavior and DOF ({target_following: {x: 0.7}}), the least "
+        "mean reward it should earn over the task.",
     )
     min_wall_distance: NonNegFloat | None = Field(
         None, description="The vehicle should stay farther than this from the wall (m)."
     )
+
+    def mean_rewards(self) -> dict[str, float]:
+        """``behavior.dof`` -> its least mean reward, in the file's order."""
+        return {f"{b}.{d}": bar for b, dofs in self.mean_reward.items() for d, bar in dofs.items()}
+
+    def bars(self) -> list[tuple[str, float, str | None]]:
+        """(measure, bar, DOF) of each bar: the DOFs' least mean rewards, then the least
+        wall distance (no DOF)."""
+        out: list[tuple[str, float, str | None]] = [
+            (mean_reward_measure(ref, bar), bar, ref) for ref, bar in self.mean_rewards().items()
+        ]
+        if (least := self.min_wall_distance) is not None:
+            out.append((f"minimum wall distance > {least:g} m", least, None))
+        return out
 
 
 class Task(StrictModel):

@@ -1,7 +1,7 @@
 # a task expects mean rewards of DOFs that earn none there, or more than they can earn
-# expect: 36:43: tasks.0.expect.mean_reward.target_following.yaw: 'target_following.yaw' is idle in this task: it proposes nothing, so its rewards say nothing of the task
+# expect: 37:33: tasks.0.expect.mean_reward.target_following.yaw: 'target_following.yaw' is idle in this task: it proposes nothing, so its rewards say nothing of the task
 # expect: 37:41: tasks.0.expect.mean_reward.target_following.x: the mean reward can never reach the bar 1.5: 'target_following.x' earns at most 1
-# expect: 38:39: tasks.0.expect.mean_reward.wall_avoidance.x: 'wall_avoidance' is a repulsion behavior: only sonql behaviors learn
+# expect: 38:29: tasks.0.expect.mean_reward.wall_avoidance.x: 'wall_avoidance' is a repulsion behavior: only sonql behaviors learn
 name: m
 vehicle: uris
 world:
@@ -33,6 +33,6 @@ tasks:
     idle: [target_following.yaw]
     until: [{duration: 10}]
     expect:
-      mean_reward: {target_following.yaw: 0.7,
-                    target_following.x: 1.5,
-                    wall_avoidance.x: 0}
+      mean_reward:
+        target_following: {yaw: 0.7, x: 1.5}
+        wall_avoidance: {x: 0}

@@ -1,5 +1,5 @@
 # a task's expect that names no bar: a sweep focuses on it and counts nothing there
-# warn: 28:13: tasks.0.expect: it expects nothing: give it 'mean_reward' or 'min_wall_distance'
+# warn: 28:13: tasks.0.expect: it expects nothing, yet a sweep focuses on it: give it 'mean_reward' or 'min_wall_distance'
 name: expect_nothing
 vehicle: uris
 world:
