@@ -528,6 +528,14 @@ class _Checker:
             at = (*path, "expect", "mean_reward", *ref.split("."))
             if self.acting(task, ref, at, listed_in, "the task"):
                 self.earnable(ref, bar, at, "the bar")
+        farthest = self.half_width() - self.hull
+        least = task.expect.min_wall_distance
+        if least is not None and least >= farthest:
+            self.add(
+                (*path, "expect", "min_wall_distance"),
+                f"can never be met: the hull is at most {_g(farthest)} m from the wall of this "
+                "tank (at its center)",
+            )
 
     def events(self, path: Path, task: Task) -> None:
         """A task's scripted events: each what it carries, and not after the task's end."""

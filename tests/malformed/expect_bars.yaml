@@ -1,7 +1,9 @@
-# a task expects mean rewards of DOFs that earn none there, or more than they can earn
-# expect: 37:33: tasks.0.expect.mean_reward.target_following.yaw: 'target_following.yaw' is idle in this task: it proposes nothing, so its rewards say nothing of the task
-# expect: 37:41: tasks.0.expect.mean_reward.target_following.x: the mean reward can never reach the bar 1.5: 'target_following.x' earns at most 1
-# expect: 38:29: tasks.0.expect.mean_reward.wall_avoidance.x: 'wall_avoidance' is a repulsion behavior: only sonql behaviors learn
+# a task expects mean rewards of DOFs that earn none there, more than they can earn, or
+# a wall distance no point of the tank has
+# expect: 39:33: tasks.0.expect.mean_reward.target_following.yaw: 'target_following.yaw' is idle in this task: it proposes nothing, so its rewards say nothing of the task
+# expect: 39:41: tasks.0.expect.mean_reward.target_following.x: the mean reward can never reach the bar 1.5: 'target_following.x' earns at most 1
+# expect: 40:29: tasks.0.expect.mean_reward.wall_avoidance.x: 'wall_avoidance' is a repulsion behavior: only sonql behaviors learn
+# expect: 41:26: tasks.0.expect.min_wall_distance: can never be met: the hull is at most 2.075 m from the wall of this tank (at its center)
 name: m
 vehicle: uris
 world:
@@ -36,3 +38,4 @@ tasks:
       mean_reward:
         target_following: {yaw: 0.7, x: 1.5}
         wall_avoidance: {x: 0}
+      min_wall_distance: 2.1
