@@ -215,20 +215,20 @@ def test_a_task_records_whether_it_met_what_it_expects(write_mission: Any) -> No
     assert list(got) == [
         f"{YAW}: mean reward >= -1",
         "target_following.x: mean reward >= 1",
-        "minimum wall distance > 50 m",
+        "minimum wall distance > 2 m",
     ]
     for ref, bar in bars.items():
         e = got[f"{ref}: mean reward >= {bar:g}"]
         assert (e["dof"], e["bar"], e["value"]) == (ref, bar, hold["mean_reward"][ref])
         assert e["met"] == (e["value"] >= bar)
     assert got[f"{YAW}: mean reward >= -1"]["met"]  # no mean is below the worst reward
-    wall = got["minimum wall distance > 50 m"]
+    wall = got["minimum wall distance > 2 m"]
     assert (wall["value"], wall["met"]) == (hold["min_wall_distance_m"], False)
     console = Console(record=True, width=200)
     console.print(summary_table(result.summary))
     text = console.export_text()
     assert "expected: yaw >= -1 ✓" in text
-    assert f"minimum wall distance > 50 m ✗ {wall['value']:.3f}" in text
+    assert f"minimum wall distance > 2 m ✗ {wall['value']:.3f}" in text
     assert result.summary["expects"] == [f"{m} in hold" for m in got]
     # a task cut short (a signal, the sweep's cap) is not judged
     cut = MissionRun(load_mission(path), RunOptions(max_sim_time=3.9)).run()
