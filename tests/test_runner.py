@@ -199,7 +199,7 @@ def test_a_task_records_whether_it_met_what_it_expects(write_mission: Any) -> No
     bars = {YAW: -1.0, "target_following.x": 1.0}
     expect = {
         "mean_reward": {"target_following": {"yaw": -1.0, "x": 1.0}},
-        "min_wall_distance": 50.0,
+        "min_wall_distance": 2.0,
     }
     path = write_mission(
         [
