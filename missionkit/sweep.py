@@ -269,7 +269,8 @@ def compare(
         ka, kb = (_count(p[measure]) if measure in p else None for p in (pa, pb))
         a_shown, b_shown = (share(*k, label="") if k else "-" for k in (ka, kb))
         if ka is None or kb is None:
-            rows.append((measure, a_shown, b_shown, "-", "-"))
+            # a bar one sweep's mission expects and the other's does not (or a DOF it lacks)
+            rows.append((measure, a_shown, b_shown, f"only in {'A' if kb is None else 'B'}", "-"))
             continue
         d, lo, hi = difference(*ka, *kb)
         verdict = "differs" if lo > 0 or hi < 0 else "within noise"

@@ -196,6 +196,9 @@ def test_two_sweeps_compared_count_by_count() -> None:
     # on other seeds the counts still compare, the seeds do not
     other = [{**r, "seed": r["seed"] + 1000} for r in b]
     assert compare(a, other, "follow")[0][4] == "no seed in both"
+    # a bar only one side's mission expects (the 0.7 stand-in of a mission without bars)
+    rows = {row[0]: row[1:] for row in compare(a, [_expecting(s, 0.9, 0.3) for s in range(3)])}
+    assert rows["minimum wall distance > 0.1 m in follow"][1:3] == (share(3, 3, ""), "only in B")
 
 
 @pytest.mark.parametrize(
