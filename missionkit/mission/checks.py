@@ -514,7 +514,8 @@ class _Checker:
         return True
 
     def expect(self, path: Path, task: Task, listed_in: dict[str, str]) -> None:
-        """The DOFs whose mean reward a task expects act in it (they earn rewards there)."""
+        """What a task expects can be met: each DOF acts in it (earns rewards there), and no
+        bar is beyond what the DOF's rewards or the tank allow."""
         if task.expect is None:
             return
         bars = task.expect.mean_rewards()
