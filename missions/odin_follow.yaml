@@ -105,6 +105,12 @@ tasks:
     # had not learned in the first minutes let the vehicle spiral out to the wall (X idle,
     # nothing holds the range) and learned there only after 370-630 iterations
     timeout: 1200
+    # assumption (an operator would, as URIS's learn_yaw): a Y that has not learned in
+    # 1200 s learns again from fresh weights, once, from where the vehicle is (held-out
+    # seed 9630 of 8192-10239: Y never learns in the first 1200 s, mean reward -0.90;
+    # taught again, it converges after 73 iterations and the mission succeeds)
+    retries: 1
+    relearn: true
   - name: learn_z
     learn: [tracking.z]
     adapt: [tracking.y]          # Y, learned, goes on learning from its greedy actions (as in

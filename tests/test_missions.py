@@ -87,6 +87,24 @@ def test_a_uris_learning_failure_teaches_yaw_and_x_again(mission: str, task: int
     assert second["name"] == "learn_yaw" and second["outcome"] == "success"
 
 
+def test_an_odin_y_that_cannot_learn_learns_again_from_fresh_weights() -> None:
+    """ODIN's learn_y, timing out, runs once more with Y from fresh weights (as an
+    operator would), from where the vehicle is; given no time to succeed it fails again."""
+    never = ["tasks.0.until=[{wall_distance_below: 0.01}]", "tasks.0.timeout=3"]
+    s = run_seed(str(MISSIONS / "odin_follow.yaml"), 0, never)
+    assert s["outcome"] == "failure" and s["restarts"] == 0
+    assert [(t["name"], t["attempt"], t["outcome"]) for t in s["tasks"]] == [
+        ("learn_y", 1, "failure"),
+        ("learn_y", 2, "failure"),
+    ]
+    assert s["tasks"][1]["start_s"] == s["tasks"][0]["end_s"]  # from where it was
+    assert {ref: d["relearned"] for ref, d in s["learning"].items()} == {
+        "tracking.x": 0,
+        "tracking.y": 1,
+        "tracking.z": 0,
+    }
+
+
 def test_uris_wall_repulsion_stops_the_backing_vehicle(tmp_path: Path) -> None:
     """Fig. 20 of the 000 paper: following asks for full reverse, repulsion for forward,
     the coordinated surge is about zero and the vehicle stops short of the wall."""
