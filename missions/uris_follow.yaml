@@ -150,6 +150,6 @@ tasks:
         # from the vehicle, not into one that has its back to the wall (X followed in
         # 3050/3068 of seeds 0-3071 with lead, 3028/3068 in a fixed sense)
     until: [{duration: 180}]
-    expect:                      # the issue's bar, after 001 Fig. 13: the learned policies
+    expect:                      # the bar held to here, after 001 Fig. 13: the learned policies
       mean_reward:               # follow the circling target; `missionkit sweep` counts it
         target_following: {x: 0.7, yaw: 0.7}

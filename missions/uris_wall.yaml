@@ -111,6 +111,6 @@ tasks:
         target_motion: {type: approach, distance: 0.5, speed: 0.1}
     until: [{duration: 60}]
     abort: [{collision: true}]
-    # the issue's bar for Fig. 20: "minimum distance > 0.05 m, no collision" (the abort
+    # the bar held to here for Fig. 20: minimum distance > 0.05 m, no collision (the abort
     # above); X, held back by the wall by design, has none; `missionkit sweep` counts it
     expect: {min_wall_distance: 0.05}
