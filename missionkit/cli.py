@@ -74,6 +74,14 @@ class Format(StrEnum):
 
 MissionFile = Annotated[str, typer.Argument(metavar="FILE", help="Mission file.")]
 
+StrictOption = Annotated[
+    bool,
+    typer.Option(
+        "--strict",
+        help="Exit 1 also when a task's `expect` bar was not met (they are measures, and "
+        "do not fail a task).",
+    ),
+]
 SetOption = Annotated[
     list[str] | None,
     typer.Option(
@@ -314,9 +322,10 @@ def run(
             "--weights", metavar="DIR", help="Start learned DOFs from an earlier run's weights."
         ),
     ] = None,
+    strict: StrictOption = False,
 ) -> None:
-    """Run a mission in the simulated tank (exit 0 success, 1 failed task, 2 invalid input,
-    130 interrupted)."""
+    """Run a mission in the simulated tank (exit 0 success, 1 failed task or, with
+    `--strict`, a bar not met, 2 invalid input, 130 interrupted)."""
     from missionkit.behaviors.layer import checkpoint_refs
 
     trained = checkpoint_refs(weights) if weights is not None else ()
@@ -352,7 +361,16 @@ def run(
             raise typer.Exit(EXIT_CODES["failure"]) from None
         if not quiet:
             _print_summary(result.summary, target)
-    raise typer.Exit(result.exit_code)
+    code = result.exit_code
+    if strict and code == 0:
+        from missionkit.display import number
+        from missionkit.sweep import unmet
+
+        missed = unmet(result.summary)
+        for measure, value in missed:
+            print_plain(f"--strict: not met: {measure} ({number(value, '.3f')})", err)
+        code = EXIT_CODES["failure"] if missed else code
+    raise typer.Exit(code)
 
 
 def _claim_out(out_dir: Path | None, default_name: str, what: str) -> tuple[Path, Path]:
@@ -451,10 +469,11 @@ def sweep(
     quiet: Annotated[
         bool, typer.Option("--quiet", help="No progress display, no warnings.")
     ] = False,
+    strict: StrictOption = False,
 ) -> None:
     """Run a mission once per seed on a process pool and report across the seeds (exit 0
-    when every run succeeds, 1 when one did not or a worker died, 2 invalid input, 130
-    interrupted)."""
+    when every run succeeds, 1 when one did not, a worker died or, with `--strict`, a run
+    missed a bar, 2 invalid input, 130 interrupted)."""
     try:
         seeds = parse_seeds(seeds_text)
     except ValueError as e:
@@ -470,7 +489,7 @@ def sweep(
             f"--focus: the mission has no task '{focus}' (its tasks: {', '.join(tasks)})", err
         )
         raise typer.Exit(EXIT_INVALID)
-    from missionkit.sweep import failed, poor, report
+    from missionkit.sweep import failed, poor, report, unmet
 
     target, _ = _claim_out(out_dir, f"{loaded.mission.name}-sweep", "sweep")
     interrupt = _Interrupt()
@@ -490,7 +509,8 @@ def sweep(
             _print_sweep(doc, target)
     if interrupted:
         raise typer.Exit(130)
-    raise typer.Exit(0 if stopped is None and all(r["outcome"] == "success" for r in runs) else 1)
+    ok = stopped is None and all(r["outcome"] == "success" for r in runs)
+    raise typer.Exit(0 if ok and not (strict and any(map(unmet, runs))) else 1)
 
 
 def _sweep_into(

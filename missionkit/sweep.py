@@ -107,6 +107,17 @@ def task_mean(summary: dict[str, Any], task: str, ref: str) -> float | None:
     return None
 
 
+def unmet(summary: dict[str, Any]) -> list[tuple[str, float | None]]:
+    """The bars of the run's tasks that it measured and did not meet: (measure with the
+    task's name, value), each attempt's."""
+    return [
+        (f"{e['measure']} in {t['name']}", e["value"])
+        for t in summary["tasks"]
+        for e in t.get("expect", ())
+        if e["met"] is False
+    ]
+
+
 def interval(k: int, n: int, z: float = 1.96) -> tuple[float, float]:
     """The Wilson score interval (95% for the default ``z``) of a success rate seen as ``k``
     of ``n``: what "every seed" of ``n`` tried says of the next one (1024/1024 still allows

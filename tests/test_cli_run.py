@@ -463,6 +463,31 @@ def test_runs_started_in_the_same_second_take_two_directories(
     assert not any((tmp_path / "runs" / "tiny-20240506-070809-2").iterdir())  # the other's
 
 
+@pytest.mark.parametrize(("least", "met"), [(-1.0, True), (0.99, False)])
+def test_strict_fails_a_run_that_misses_a_bar(
+    write_mission: Any, tmp_path: Path, least: float, met: bool
+) -> None:
+    """A bar is a measure: only with --strict does missing it make the exit code 1."""
+    learn = {
+        "name": "learn_yaw",
+        "learn": ["target_following.yaw"],
+        "idle": ["target_following.x"],
+        "until": [{"duration": 3.0}],
+        "expect": {"mean_reward": {"target_following": {"yaw": least}}},
+    }
+    path = write_mission([learn])
+    assert invoke("run", path, "--out", tmp_path / "a", "--quiet")[0] == 0
+    code, output = invoke("run", path, "--out", tmp_path / "b", "--quiet", "--strict")
+    mean = summary(tmp_path / "b")["tasks"][0]["mean_reward"]["target_following.yaw"]
+    assert (mean >= least) is met  # 3 s into learning from scratch: far from 0.99
+    assert code == (0 if met else 1), output
+    bar = f"target_following.yaw: mean reward >= {least:g} in learn_yaw"
+    assert (f"--strict: not met: {bar} ({mean:.3f})" in output) is not met
+    # a sweep too: exit 1 when a run missed a bar, whichever
+    code, _ = invoke("sweep", path, "--seeds", "0", "--out", tmp_path / "s", "--quiet", "--strict")
+    assert code == (0 if met else 1)
+
+
 def test_task_timeout_fails_the_mission_and_skips_later_tasks(
     write_mission: Any, tmp_path: Path
 ) -> None:
