@@ -108,14 +108,12 @@ def task_mean(summary: dict[str, Any], task: str, ref: str) -> float | None:
 
 
 def unmet(summary: dict[str, Any]) -> list[tuple[str, float | None]]:
-    """The bars of the run's tasks that it measured and did not meet: (measure with the
-    task's name, value), each attempt's."""
-    return [
-        (f"{e['measure']} in {t['name']}", e["value"])
-        for t in summary["tasks"]
-        for e in t.get("expect", ())
-        if e["met"] is False
-    ]
+    """The bars the run's mission declares that it did not meet, (measure, value), counted
+    as a sweep counts them (:func:`expected`; no 0.7 stand-in)."""
+    if not summary.get("expects"):
+        return []
+    seed = summary["seed"]
+    return [(m, b.seeds[seed][0]) for m, b in expected([summary]).items() if not b.seeds[seed][1]]
 
 
 def interval(k: int, n: int, z: float = 1.96) -> tuple[float, float]:
@@ -179,7 +177,10 @@ class Bar(NamedTuple):
     bar: float
     seeds: dict[int, tuple[float | None, bool]]
 
-    def row(self, passed: tuple[int, int]) -> tuple[str, str]:
+    def passes(self) -> dict[int, bool]:
+        return {seed: met for seed, (_, met) in self.seeds.items()}
+
+    def row(self) -> tuple[str, str]:
         """The report's row: the value over the runs (median, or least) and the count."""
         values = [v for v, _ in self.seeds.values() if v is not None]
         if self.dof is None:
@@ -190,7 +191,7 @@ class Bar(NamedTuple):
         else:
             label, stat = f"{self.dof}: mean reward in {self.task}", ">= {:g}"
             value = f"median {statistics.median(values):.2f}, " if values else ""
-        return label, f"{value}{stat.format(self.bar)} in {share(*passed)}"
+        return label, f"{value}{stat.format(self.bar)} in {share(*_count(self.passes()))}"
 
 
 def expected(runs: Sequence[dict[str, Any]], focus: str | None = None) -> dict[str, Bar]:
@@ -243,6 +244,10 @@ def passes(runs: Sequence[dict[str, Any]], focus: str | None = None) -> dict[str
     """Per measure the report counts, each run's seed and whether it passed: the mission
     succeeded, each learned DOF converged within the papers' iterations, each bar the tasks
     expect was met (:func:`expected`), the run had no collision."""
+    return _passes(runs, expected(runs, focus))
+
+
+def _passes(runs: Sequence[dict[str, Any]], bars: dict[str, Bar]) -> dict[str, dict[int, bool]]:
     out: dict[str, dict[int, bool]] = {
         "missions that succeed": {r["seed"]: r["outcome"] == "success" for r in runs}
     }
@@ -252,8 +257,7 @@ def passes(runs: Sequence[dict[str, Any]], focus: str | None = None) -> dict[str
             and i <= WITHIN_ITERATIONS
             for r in runs
         }
-    for measure, bar in expected(runs, focus).items():
-        out[measure] = {seed: met for seed, (_, met) in bar.seeds.items()}
+    out |= {measure: bar.passes() for measure, bar in bars.items()}
     out["runs without a collision"] = {r["seed"]: r["safety"]["collisions"] == 0 for r in runs}
     return out
 
@@ -319,8 +323,8 @@ def report(runs: Sequence[dict[str, Any]], focus: str | None = None) -> list[tup
     n = len(runs)
     if not n:
         return [("runs", "0")]
-    c = counts(runs, focus)
     bars = expected(runs, focus)
+    c = {m: _count(p) for m, p in _passes(runs, bars).items()}
     rows = [("missions that succeed", share(*c["missions that succeed"]))]
     ended = collections.Counter(
         f"{t['name']} ({t['outcome']})"
@@ -343,7 +347,7 @@ def report(runs: Sequence[dict[str, Any]], focus: str | None = None) -> list[tup
                 f"{len(conv)}/{n}, within {WITHIN_ITERATIONS} iterations {within}; {_stats(conv)}",
             )
         )
-        mine = {b.task: b.row(c[m]) for m, b in bars.items() if b.dof == ref}
+        mine = {b.task: b.row() for b in bars.values() if b.dof == ref}
         if focus not in mine and (means := _task_means(runs, focus, ref)):
             median = f"median {statistics.median(means.values()):.2f}"
             rows.append((f"{ref}: mean reward in {focus}", median))
@@ -353,7 +357,7 @@ def report(runs: Sequence[dict[str, Any]], focus: str | None = None) -> list[tup
     walls = [w for r in runs if (w := r["safety"]["min_wall_distance_m"]) is not None]
     if walls:
         rows.append(("minimum wall distance", f"{fixed(min(walls), '.3f')} m"))
-    kept_off = {b.task: b.row(c[m]) for m, b in bars.items() if b.dof is None}
+    kept_off = {b.task: b.row() for b in bars.values() if b.dof is None}
     if focus not in kept_off and (in_focus := _focus_values(runs, focus, "min_wall_distance_m")):
         rows.append((f"minimum wall distance in {focus}", f"{fixed(min(in_focus), '.3f')} m"))
     rows += kept_off.values()
