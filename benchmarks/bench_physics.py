@@ -5,7 +5,7 @@
 Each vehicle runs closed loop in its tank (the 4.5 m URIS tank for both) with a turning
 surge setpoint so the hull reaches the wall: physics alone (``Vehicle.step``), and the
 physics plus the low-level control (``LowLevelControl.step`` every control period). Writes
-``benchmarks/out/physics_steps.png`` when matplotlib is importable.
+``benchmarks/out/physics_steps.png``.
 """
 
 from __future__ import annotations
@@ -89,13 +89,11 @@ def main() -> None:
         row = "".join(f"{results[n][key]:12,.0f}" for n in ("uris", "odin"))
         print(f"{label:34s}{row}")
 
-    try:
-        import matplotlib
+    import matplotlib
 
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-    except ImportError:
-        return
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
     OUT.parent.mkdir(parents=True, exist_ok=True)
     fig, ax = plt.subplots(figsize=(6, 3.5))
     names = ["uris", "odin"]

@@ -753,16 +753,74 @@ def compare(
         print_plain(f"note: A is a sweep of '{missions[0]}', B of '{missions[1]}'", err)
 
 
+class FigureFormat(StrEnum):
+    png = "png"
+    svg = "svg"
+    pdf = "pdf"
+
+
+@app.command()
+def plot(
+    run_dirs: Annotated[
+        list[Path],
+        typer.Argument(metavar="RUN...", help="Run directories (of `missionkit run`)."),
+    ],
+    out_dir: Annotated[
+        Path | None,
+        typer.Option(
+            "--out",
+            metavar="DIR",
+            help="Where the figures go (default: the run's `figures/`; with several runs, "
+            "`figures/` here).",
+        ),
+    ] = None,
+    task: Annotated[
+        str | None,
+        typer.Option("--task", metavar="TASK", help="Only this task's part of the run."),
+    ] = None,
+    fmt: Annotated[FigureFormat, typer.Option("--format", help="File format.")] = FigureFormat.png,
+) -> None:
+    """Draw a run's figures as the papers draw theirs: the trajectory in the tank, and per
+    learned DOF its states, actions and rewards, its policy and its convergence; with
+    several runs, their convergence side by side (exit 2 if a directory is not a run's)."""
+    from missionkit.figures import NotARun, RunData, draw_convergence, draw_run
+
+    try:
+        runs = [RunData.read(d) for d in run_dirs]
+    except NotARun as e:
+        print_plain(str(e), err)
+        raise typer.Exit(EXIT_INVALID) from None
+    if task is not None and len(runs) > 1:
+        print_plain("--task: draws one run's part; several runs draw their convergence", err)
+        raise typer.Exit(EXIT_INVALID)
+    if task is not None and task not in (names := dict.fromkeys(runs[0].columns["task"])):
+        have = ", ".join(names) or "none yet"
+        print_plain(f"--task: {runs[0].path} has no task {task!r} (it ran: {have})", err)
+        raise typer.Exit(EXIT_INVALID)
+    try:
+        if len(runs) == 1:
+            written = draw_run(runs[0], out_dir or runs[0].path / "figures", fmt.value, task)
+        else:
+            written = draw_convergence(runs, out_dir or Path("figures"), fmt.value)
+    except (OSError, ValueError) as e:
+        print_plain(f"{out_dir or 'figures'}: cannot draw: {_why(e)}", err)
+        raise typer.Exit(EXIT_INVALID) from None
+    for path in written:
+        out.print(escape(str(path)), highlight=False)
+
+
 def _read_sweep(path: Path) -> tuple[dict[str, Any], list[dict[str, Any]]]:
     """A sweep directory's (or its ``report.json``'s) report and its runs' summaries, or
     exit 2 saying why not."""
+    from missionkit.telemetry import read_json_lines
+
     directory = path.parent if path.name == "report.json" and path.is_file() else path
     if directory.exists() and not directory.is_dir():
         print_plain(f"{path}: not a sweep directory, nor its report.json", err)
         raise typer.Exit(EXIT_INVALID)
     try:
         report = json.loads((directory / "report.json").read_text(encoding="utf-8"))
-        runs = _json_lines(directory / "summaries.jsonl")
+        runs = read_json_lines(directory / "summaries.jsonl")
     except FileNotFoundError as e:
         print_plain(_not_found(directory, Path(str(e.filename)).name, "sweep"), err)
         raise typer.Exit(EXIT_INVALID) from None
@@ -815,9 +873,10 @@ def _is_summary(run: Any) -> bool:
 def _print_events(path: Path) -> None:
     """The run's events as a timeline (a line cut by a crash ends it)."""
     from missionkit.display import events_timeline
+    from missionkit.telemetry import read_json_lines
 
     try:
-        events = _json_lines(path)
+        events = read_json_lines(path)
     except FileNotFoundError:
         print_plain(f"{path}: no events: not a run directory", err)
         raise typer.Exit(EXIT_INVALID) from None
@@ -837,7 +896,9 @@ def _print_policies(run_dir: Path) -> None:
     shows it, its state named from the run's ``mission.yaml``."""
     from missionkit.display import policy_table
     from missionkit.learning.sonql import SONQL
+    from missionkit.telemetry import read_mission_data, state_names
 
+    mission = read_mission_data(run_dir / "mission.yaml")
     files = sorted((run_dir / "weights").glob("*.pt"))
     if not files:
         print_plain(f"{run_dir / 'weights'}: no checkpoints: the run learned nothing", err)
@@ -848,23 +909,8 @@ def _print_policies(run_dir: Path) -> None:
         except ValueError as e:
             print_plain(str(e), err)
             raise typer.Exit(EXIT_INVALID) from None
-        dim = learner.settings.state_dim
-        names = _state_names(run_dir / "mission.yaml", f.stem) or [f"s{i}" for i in range(dim)]
-        out.print(policy_table(f.stem, learner, names[:dim]))
-
-
-def _state_names(mission: Path, ref: str) -> list[str] | None:
-    """The ``state`` of the learned DOF ``ref`` (``behavior.dof``) in a run's mission file,
-    or None if it is not there to read."""
-    import yaml
-
-    behavior, _, dof = ref.rpartition(".")
-    try:
-        data = yaml.safe_load(mission.read_text(encoding="utf-8"))
-        state = data["behaviors"][behavior]["dofs"][dof]["state"]
-    except (OSError, UnicodeDecodeError, yaml.YAMLError, KeyError, TypeError):
-        return None
-    return [str(v) for v in state] if isinstance(state, list) else None
+        names = state_names(mission, f.stem, learner.settings.state_dim)
+        out.print(policy_table(f.stem, learner, names))
 
 
 def _why(e: Exception) -> str:
@@ -877,18 +923,6 @@ def _why(e: Exception) -> str:
     return "not JSON" if isinstance(e, ValueError) else str(e)
 
 
-def _json_lines(path: Path) -> list[Any]:
-    """A JSON-lines file written as a run or sweep went, up to a line cut short by the
-    crash or signal that stopped it."""
-    values = []
-    for line in path.read_text(encoding="utf-8").splitlines():
-        try:
-            values.append(json.loads(line))
-        except ValueError:
-            break  # the line being written when it stopped
-    return values
-
-
 def _print_summary(summary: dict[str, Any], run_dir: Path) -> None:
     """A run's summary table and where its files are (the table is built before printing)."""
     from missionkit.display import summary_table
@@ -896,6 +930,7 @@ def _print_summary(summary: dict[str, Any], run_dir: Path) -> None:
     table = summary_table(summary)
     out.print(table)
     out.print(f"run directory: {escape(str(run_dir))}")
+    out.print(f"its figures: missionkit plot {escape(shlex.quote(str(run_dir)))}", highlight=False)
 
 
 def _run_viewed(mission_run: Any, quiet: bool) -> Any:

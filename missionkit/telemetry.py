@@ -166,3 +166,45 @@ def read_telemetry(path: Path) -> dict[str, list[str]]:
             for h, v in zip(header, row, strict=True):
                 cols[h].append(v)
     return cols
+
+
+def read_json_lines(path: Path) -> list[Any]:
+    """A JSON-lines file written as a run or sweep went (``events.jsonl``,
+    ``summaries.jsonl``), up to a line cut short by the crash or signal that stopped it."""
+    values = []
+    for line in path.read_text(encoding="utf-8").splitlines():
+        try:
+            values.append(json.loads(line))
+        except ValueError:
+            break  # the line being written when it stopped
+    return values
+
+
+def read_mission_data(path: Path) -> dict[str, Any]:
+    """A run's resolved ``mission.yaml`` as plain data, {} if missing or unreadable: what
+    reads it (names of state variables, the tank of a figure) then goes without."""
+    import yaml
+
+    try:
+        data = yaml.safe_load(path.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, yaml.YAMLError):
+        return {}
+    return data if isinstance(data, dict) else {}
+
+
+def dof_spec(mission: Mapping[str, Any], ref: str) -> dict[str, Any]:
+    """The declaration of the learned DOF ``ref`` (``behavior.dof``) in mission data, {} if
+    it is not there."""
+    behavior, _, dof = ref.rpartition(".")
+    spec: Any = mission
+    for key in ("behaviors", behavior, "dofs", dof):
+        spec = spec.get(key) if isinstance(spec, Mapping) else None
+    return spec if isinstance(spec, dict) else {}
+
+
+def state_names(mission: Mapping[str, Any], ref: str, size: int) -> list[str]:
+    """The names of the ``size`` state variables of ``ref`` as the mission declares them,
+    or ``s0``, ``s1``, ... (the telemetry's names) when it does not."""
+    state = dof_spec(mission, ref).get("state")
+    names = [str(v) for v in state] if isinstance(state, list) else []
+    return names[:size] if len(names) >= size else [f"s{i}" for i in range(size)]

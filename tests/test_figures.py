@@ -1,0 +1,253 @@
+"""``missionkit plot`` and the figures behind it: what each figure draws is read back from
+the figure objects and checked against the run's own files."""
+
+from __future__ import annotations
+
+import json
+import shutil
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+from test_cli_run import invoke, summary
+
+from missionkit.figures import (
+    CURVE_WINDOW,
+    POLICY_GRID,
+    RunData,
+    converged_at,
+    convergence_figure,
+    learning_curve,
+    learning_figure,
+    policy_figure,
+    trajectory_figure,
+)
+from missionkit.learning import SONQL
+
+YAW, X = "target_following.yaw", "target_following.x"
+
+#: Yaw learns until it converges, then X learns a little, then both hold: a run with a
+#: convergence, a DOF that did not converge, and three tasks.
+TASKS = [
+    {
+        "name": "learn_yaw",
+        "learn": [YAW],
+        "idle": [X],
+        "until": [{"converged": {"dof": YAW, "window": 20}}],
+        "timeout": 60,
+    },
+    {"name": "learn_x", "learn": [X], "until": [{"duration": 15.0}]},
+    {"name": "hold", "until": [{"duration": 1.5}]},
+]
+
+
+@pytest.fixture(scope="module")
+def run_dir(tmp_path_factory: pytest.TempPathFactory, make_mission: Any) -> Path:
+    root = tmp_path_factory.mktemp("plotted")
+    out = root / "run"
+    code, output = invoke("run", make_mission(root, TASKS), "--seed", "1", "--out", out, "--quiet")
+    assert code == 0, output
+    return out
+
+
+def figure_files(directory: Path) -> set[str]:
+    return {p.name for p in directory.iterdir()}
+
+
+def test_plot_draws_every_figure_of_a_run_into_its_figures_directory(run_dir: Path) -> None:
+    code, output = invoke("plot", run_dir)
+    assert code == 0, output
+    names = {
+        "trajectory.png",
+        *(
+            f"{kind}_{ref}.png"
+            for kind in ("learning", "policy", "convergence")
+            for ref in (X, YAW)
+        ),
+    }
+    assert figure_files(run_dir / "figures") == names
+    for name in names:
+        data = (run_dir / "figures" / name).read_bytes()
+        assert data.startswith(b"\x89PNG\r\n\x1a\n") and len(data) > 10_000
+        assert str(run_dir / "figures" / name) in output.replace("\n", "")
+
+
+def test_drawing_a_run_again_gives_the_same_files(run_dir: Path, tmp_path: Path) -> None:
+    for fmt in ("png", "svg"):
+        first, second = tmp_path / f"a{fmt}", tmp_path / f"b{fmt}"
+        for out in (first, second):
+            code, output = invoke("plot", run_dir, "--out", out, "--format", fmt)
+            assert code == 0, output
+        assert figure_files(first) == figure_files(second)
+        assert all(p.suffix == f".{fmt}" for p in first.iterdir())
+        for name in figure_files(first):
+            assert (first / name).read_bytes() == (second / name).read_bytes(), name
+
+
+def test_the_convergence_curve_counts_iterations_as_the_summary_does(run_dir: Path) -> None:
+    run = RunData.read(run_dir)
+    learning = summary(run_dir)["learning"]
+    for ref in (X, YAW):
+        curve = learning_curve(run, ref)
+        assert curve.size == learning[ref]["learning_iterations"] > CURVE_WINDOW
+        assert converged_at(curve) == learning[ref]["iterations_to_converge"]
+    assert learning[YAW]["iterations_to_converge"] is not None  # yaw's task ended on it
+    rewards = [
+        float(r)
+        for r, m in zip(run.columns[f"{YAW}.reward"], run.columns[f"{YAW}.mode"], strict=True)
+        if m == "learning" and r
+    ]
+    assert learning_curve(run, YAW)[-1] == pytest.approx(np.mean(rewards[-CURVE_WINDOW:]))
+
+
+def test_the_curve_starts_over_where_a_retry_relearns(write_mission: Any, tmp_path: Path) -> None:
+    learn = {**TASKS[0], "timeout": 6.5, "retries": 1, "relearn": True}
+    out = tmp_path / "run"
+    invoke("run", write_mission([learn]), "--out", out, "--quiet")
+    s = summary(out)
+    assert [t["attempt"] for t in s["tasks"]] == [1, 2]  # the first timed out
+    assert s["learning"][YAW]["relearned"] == 1
+    run = RunData.read(out)
+    learned_rows = sum(
+        1
+        for m, r in zip(run.columns[f"{YAW}.mode"], run.columns[f"{YAW}.reward"], strict=True)
+        if m == "learning" and r
+    )
+    curve = learning_curve(run, YAW)
+    assert curve.size == s["learning"][YAW]["learning_iterations"] < learned_rows
+
+
+def test_the_trajectory_draws_a_task_alone(run_dir: Path) -> None:
+    run = RunData.read(run_dir)
+    rows = run.rows_of("learn_x")
+    fig = trajectory_figure(run, "learn_x")
+    lines = {line.get_label(): line for line in fig.axes[0].lines}
+    assert set(lines) >= {"learn_x", "target", "vehicle start", "vehicle end"}
+    assert "learn_yaw" not in lines and "hold" not in lines
+    vehicle = lines["learn_x"]
+    # east right, north up; the task's rows and the next task's first point
+    assert np.array_equal(vehicle.get_xdata(), run.floats("y")[rows[0] : rows[-1] + 2])
+    assert np.array_equal(vehicle.get_ydata(), run.floats("x")[rows[0] : rows[-1] + 2])
+    assert np.array_equal(lines["target"].get_ydata(), run.floats("target_x")[rows])
+    # the 4.5 m tank's wall and where the 0.6 m repulsion begins
+    radii = sorted(p.get_radius() for p in fig.axes[0].patches)
+    assert radii == pytest.approx([2.25 - 0.6, 2.25])
+
+
+def test_the_learning_figure_shows_the_proposed_and_the_coordinated_action(run_dir: Path) -> None:
+    run = RunData.read(run_dir)
+    fig = learning_figure(run, X)
+    state, action, reward = fig.axes
+    by_label = {line.get_label(): line for line in action.lines}
+    assert np.array_equal(
+        by_label["target_following action"].get_ydata(),
+        run.floats("target_following.x"),
+        equal_nan=True,
+    )
+    assert np.array_equal(
+        by_label["coordinated action"].get_ydata(), run.floats("coordinated.x"), equal_nan=True
+    )
+    explored = sum(v == "1" for v in run.columns[f"{X}.explore"])
+    assert explored > 0 and len(by_label["exploratory"].get_xdata()) == explored
+    assert [line.get_label() for line in state.lines] == ["f_x", "df_x"]
+    # the target out of view for a while: no state then, a gap rather than the row's value
+    run.columns["target_seen"][10:20] = ["0"] * 10
+    unseen = run.floats("target_seen") == 0
+    f_x = learning_figure(run, X).axes[0].lines[0].get_ydata()
+    assert np.isnan(f_x[unseen]).all() and unseen.sum() == 10
+    assert np.array_equal(f_x[~unseen], run.floats(f"{X}.s0")[~unseen])
+    # the reward region of the mission, shaded on f_x's axes
+    spans = [p.get_extents() for p in state.patches]
+    assert len(spans) >= 1
+    assert len(reward.lines[0].get_ydata()) == len(run)
+
+
+def test_the_policy_map_is_the_learners_greedy_action() -> None:
+    learner = SONQL.from_settings(state_dim=2, seed=5)
+    rng = np.random.default_rng(0)
+    for _ in range(30):
+        s = rng.uniform(-1, 1, 2)
+        learner.observe(s, float(rng.uniform(-1, 1)), float(rng.choice([-1, 0, 1])), s * 0.9)
+    learner.learn(200)
+    fig = policy_figure(learner, "b.d", ["f", "df"])
+    mesh = fig.axes[0].collections[0]
+    values = np.asarray(mesh.get_array()).reshape(POLICY_GRID, POLICY_GRID)
+    axis = np.linspace(-1, 1, POLICY_GRID)  # the samples lie in the camera's -1..1
+    for i, j in rng.integers(0, POLICY_GRID, (25, 2)):
+        assert values[j, i] == learner.greedy_action([axis[i], axis[j]])  # row: the 2nd
+    assert len(set(values.ravel().tolist())) > 1  # not one colour
+    one = SONQL.from_settings(state_dim=1, seed=2)
+    one.observe([0.2], 0.5, 1.0, [0.1])
+    line = policy_figure(one, "b.d", ["f"]).axes[0].lines[0]
+    for s, a in zip(line.get_xdata()[::10], line.get_ydata()[::10], strict=True):
+        assert a == one.greedy_action([s])
+
+
+def test_several_runs_draw_their_convergence_side_by_side(
+    run_dir: Path, make_mission: Any, tmp_path: Path
+) -> None:
+    other = tmp_path / "other"
+    code, output = invoke(
+        "run", make_mission(tmp_path, TASKS), "--seed", "2", "--out", other, "--quiet"
+    )
+    assert code == 0, output
+    out = tmp_path / "figs"
+    code, output = invoke("plot", run_dir, other, "--out", out)
+    assert code == 0, output
+    assert figure_files(out) == {f"convergence_{X}.png", f"convergence_{YAW}.png"}
+    runs = [RunData.read(run_dir), RunData.read(other)]
+    curves = [learning_curve(r, YAW) for r in runs]
+    lines = {line.get_label(): line for line in convergence_figure(runs, YAW).axes[0].lines}
+    average = lines["average of 2"].get_ydata()
+    shortest = min(c.size for c in curves)
+    assert len(average) == shortest  # over the iterations every run reached
+    assert average == pytest.approx((curves[0][:shortest] + curves[1][:shortest]) / 2)
+    assert {"seed 1", "seed 2"} <= set(lines)
+
+
+def test_a_run_cut_short_is_drawn_from_what_it_wrote(run_dir: Path, tmp_path: Path) -> None:
+    cut = tmp_path / "cut"
+    shutil.copytree(run_dir, cut, ignore=shutil.ignore_patterns("figures"))
+    (cut / "summary.json").unlink()  # killed before it was written
+    text = (cut / "telemetry.csv").read_text(encoding="utf-8")
+    (cut / "telemetry.csv").write_text(text[: len(text) // 2], encoding="utf-8")  # a row cut
+    code, output = invoke("plot", cut)
+    assert code == 0, output
+    assert "trajectory.png" in figure_files(cut / "figures")
+    assert RunData.read(cut).label() == "cut"
+
+
+@pytest.mark.parametrize(
+    ("make", "message"),
+    [
+        ("missing", "does not exist"),
+        ("empty", "no telemetry.csv: not a run"),
+        ("sweep", "a sweep, which keeps its runs' summaries only"),
+        ("not_csv", "not the telemetry of a run of missionkit"),
+    ],
+)
+def test_plot_of_something_else_exits_2(tmp_path: Path, make: str, message: str) -> None:
+    target = tmp_path / "x"
+    if make != "missing":
+        target.mkdir()
+    if make == "sweep":
+        (target / "summaries.jsonl").write_text(json.dumps({"seed": 0}) + "\n", encoding="utf-8")
+    if make == "not_csv":
+        (target / "telemetry.csv").write_text("a,b\n1,2\n", encoding="utf-8")
+    code, output = invoke("plot", target)
+    assert code == 2
+    assert message in output
+
+
+def test_plot_of_a_task_the_run_did_not_run_exits_2(run_dir: Path, tmp_path: Path) -> None:
+    code, output = invoke("plot", run_dir, "--task", "follow", "--out", tmp_path / "f")
+    assert code == 2
+    assert "has no task 'follow' (it ran: learn_yaw, learn_x, hold)" in output
+    assert not (tmp_path / "f").exists()
+
+
+def test_plot_of_several_runs_takes_no_task(run_dir: Path, tmp_path: Path) -> None:
+    code, output = invoke("plot", run_dir, run_dir, "--task", "hold", "--out", tmp_path / "f")
+    assert code == 2
+    assert "--task: draws one run's part" in output
