@@ -13,8 +13,8 @@ the same figures.
 - ``convergence_<dof>``: the mean of the last 20 rewards over the learning iterations, of
   one run or of several and their average (001 Fig. 12, 000 Fig. 17: six trials).
 
-matplotlib is imported by :func:`draw_run` and :func:`draw_convergence` only, so that the
-other commands start without it.
+matplotlib is imported by the functions that draw, so that the other commands start
+without it.
 """
 
 from __future__ import annotations
@@ -128,6 +128,18 @@ class RunData:
         """A numeric column; an empty cell (no value that step) is NaN."""
         return np.array([float(v) if v else math.nan for v in self.columns[name]])
 
+    def behaviors(self) -> list[str]:
+        """The behaviors whose responses the telemetry holds, highest priority first: the
+        mission's ``priority`` (without it, every responder but the coordination nodes and
+        the coordinated action)."""
+        priority = self.mission.get("priority")
+        if isinstance(priority, list):
+            return [str(b) for b in priority if f"{b}.activation" in self.columns]
+        responders = [
+            c.removesuffix(".activation") for c in self.columns if c.endswith(".activation")
+        ]
+        return [r for r in responders if not r.startswith("hhcn.") and r != "coordinated"]
+
     def tasks(self) -> list[TaskSpan]:
         """The telemetry's runs of one task, in order (a retry or a restart is another)."""
         spans: list[TaskSpan] = []
@@ -209,33 +221,29 @@ def converged_at(curve: FloatArray) -> int | None:
 def draw_run(run: RunData, out: Path, fmt: str = "png", task: str | None = None) -> list[Path]:
     """Every figure of one run into ``out`` (made if missing); the files written. With
     ``task``, the trajectory and the time series show that task's rows only."""
-    plt = _pyplot()
     out.mkdir(parents=True, exist_ok=True)
-    written = [_save(plt, trajectory_figure(run, task), out / f"trajectory.{fmt}", fmt)]
+    written = [save_figure(trajectory_figure(run, task), out / f"trajectory.{fmt}")]
     for ref in run.learned:
-        written.append(
-            _save(plt, learning_figure(run, ref, task), out / f"learning_{ref}.{fmt}", fmt)
-        )
+        written.append(save_figure(learning_figure(run, ref, task), out / f"learning_{ref}.{fmt}"))
         checkpoint = run.path / "weights" / f"{ref}.pt"
         if checkpoint.is_file():
             from missionkit.learning.sonql import SONQL
 
             fig = policy_figure(SONQL.load(checkpoint), ref, run.state_names(ref))
-            written.append(_save(plt, fig, out / f"policy_{ref}.{fmt}", fmt))
+            written.append(save_figure(fig, out / f"policy_{ref}.{fmt}"))
         if learning_curve(run, ref).size:
             fig = convergence_figure([run], ref)
-            written.append(_save(plt, fig, out / f"convergence_{ref}.{fmt}", fmt))
+            written.append(save_figure(fig, out / f"convergence_{ref}.{fmt}"))
     return written
 
 
 def draw_convergence(runs: Sequence[RunData], out: Path, fmt: str = "png") -> list[Path]:
     """The convergence figure of each DOF that learned in any of ``runs``, the runs side by
     side (001 Fig. 12's six trials)."""
-    plt = _pyplot()
     out.mkdir(parents=True, exist_ok=True)
     refs = dict.fromkeys(ref for run in runs for ref in run.learned)
     return [
-        _save(plt, convergence_figure(runs, ref), out / f"convergence_{ref}.{fmt}", fmt)
+        save_figure(convergence_figure(runs, ref), out / f"convergence_{ref}.{fmt}")
         for ref in refs
         if any(ref in run.learned and learning_curve(run, ref).size for run in runs)
     ]
@@ -277,16 +285,19 @@ def trajectory_figure(run: RunData, task: str | None = None) -> Figure:
 
 def learning_figure(run: RunData, ref: str, task: str | None = None) -> Figure:
     """``ref`` over time: its states with its reward regions, the behavior's action and the
-    coordinated action (learned from; exploratory actions marked), and its rewards with the
-    mean of the last 20; the tasks shaded behind."""
+    coordinated action (learned from; exploratory actions marked), the activation of each
+    behavior (who the coordinator let act: 000 Fig. 20's repulsion stopping the tracking),
+    and its rewards with the mean of the last 20; the tasks shaded behind."""
     from matplotlib.figure import Figure
 
     behavior, _, dof = ref.rpartition(".")
     names = run.state_names(ref)
     rows = run.rows_of(task)
     t = run.floats("t")[rows]
-    fig = Figure(figsize=(9.0, 7.0), layout="constrained")
-    state_ax, action_ax, reward_ax = fig.subplots(3, 1, sharex=True)
+    fig = Figure(figsize=(9.0, 8.5), layout="constrained")
+    state_ax, action_ax, active_ax, reward_ax = fig.subplots(
+        4, 1, sharex=True, height_ratios=[1, 1, 0.6, 1]
+    )
     for var, lo, hi, r in run.reward_regions(ref):
         if var == names[0]:
             color = _REWARD_COLORS.get(r, "0.6")
@@ -315,6 +326,11 @@ def learning_figure(run: RunData, ref: str, task: str | None = None) -> Figure:
         )
     action_ax.set_ylabel(f"{dof} action")
     _legend(action_ax)
+    for name in run.behaviors():
+        active_ax.plot(t, run.floats(f"{name}.activation")[rows], lw=1.0, label=name)
+    active_ax.set_ylabel("activation")
+    active_ax.set_ylim(-0.05, 1.05)
+    _legend(active_ax)
     rewards = run.floats(f"{ref}.reward")[rows]
     reward_ax.plot(t, rewards, ".", ms=2, color="0.4", label="reward")
     reward_ax.plot(t, run.floats(f"{ref}.mean20")[rows], lw=1.2, label="mean of the last 20")
@@ -324,7 +340,7 @@ def learning_figure(run: RunData, ref: str, task: str | None = None) -> Figure:
     reward_ax.set_ylabel("reward")
     reward_ax.set_xlabel("time (s)")
     _legend(reward_ax)
-    _shade_tasks([state_ax, action_ax, reward_ax], run, task)
+    _shade_tasks([state_ax, action_ax, active_ax, reward_ax], run, task)
     fig.suptitle(f"{ref}, {run.label()}")
     return fig
 
@@ -396,30 +412,23 @@ def convergence_figure(runs: Sequence[RunData], ref: str) -> Figure:
         f"{ref}: convergence (a dot where the {CURVE_WINDOW}-reward mean reaches "
         f"{CONVERGENCE_THRESHOLD})"
     )
-    ax.legend(loc="lower right", fontsize="small", ncols=2 if len(curves) > 6 else 1)
+    if curves:
+        ax.legend(loc="lower right", fontsize="small", ncols=2 if len(curves) > 6 else 1)
     return fig
 
 
 # --------------------------------------------------------------------------- helpers
 
 
-def _pyplot() -> Any:
-    """matplotlib with a file-only backend: figures are drawn without a display."""
+def save_figure(fig: Figure, path: Path) -> Path:
+    """Write ``fig`` whole or not at all, in the format its suffix names; with no creation
+    date nor random ids, so that a figure drawn again from the same run is the same file."""
     import matplotlib
 
-    matplotlib.use("Agg")
-    matplotlib.rcParams["svg.hashsalt"] = "missionkit"  # the same ids in each drawing
-    import matplotlib.pyplot as plt
-
-    return plt
-
-
-def _save(plt: Any, fig: Figure, path: Path, fmt: str) -> Path:
-    """Write ``fig`` whole or not at all; no creation date, so a figure drawn again from the
-    same run is the same file."""
+    fmt = path.suffix.removeprefix(".")
+    matplotlib.rcParams["svg.hashsalt"] = "missionkit"
     buf = BytesIO()
-    fig.savefig(buf, format=fmt, dpi=150, metadata=_NO_DATES[fmt])
-    plt.close(fig)
+    fig.savefig(buf, format=fmt, dpi=150, metadata=_NO_DATES.get(fmt, {}))
     return write_atomic(path, buf.getvalue())
 
 

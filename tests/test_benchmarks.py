@@ -60,3 +60,26 @@ def test_far_states_reads_the_learner_as_its_task_left_it(tmp_path: Path) -> Non
     expected = f"seed 3: largest sample {top:+.2f}, greedy at (0.6, 0.8, 1.0): {greedy}"
     assert expected in done.stdout
     assert "target_following.x after learn_x, 1 seeds:" in done.stdout
+
+
+def test_papers_figures_draws_each_figure_from_runs_of_the_shipped_missions(
+    tmp_path: Path,
+) -> None:
+    script = str(ROOT / "benchmarks" / "papers_figures.py")
+    out, runs = tmp_path / "figures", tmp_path / "runs"
+    options = ["--trials", "2", "--max-sim-time", "20", "--out", str(out), "--runs", str(runs)]
+    done = subprocess.run(
+        [sys.executable, script, *options], capture_output=True, text=True, timeout=300, cwd=ROOT
+    )
+    assert done.returncode == 0, done.stderr
+    written = [Path(line) for line in done.stdout.splitlines()]
+    assert {p.name for p in out.iterdir()} == {p.name for p in written}
+    assert {p.name for p in runs.iterdir()} == {
+        "uris_follow-0",
+        "uris_follow-1",
+        "uris_wall-0",
+        "odin_follow-0",
+    }
+    assert "001_fig12_uris_yaw_convergence.png" in {p.name for p in written}
+    assert len(written) == 12
+    assert all(p.read_bytes().startswith(b"\x89PNG") for p in written)

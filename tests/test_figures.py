@@ -138,7 +138,11 @@ def test_the_trajectory_draws_a_task_alone(run_dir: Path) -> None:
 def test_the_learning_figure_shows_the_proposed_and_the_coordinated_action(run_dir: Path) -> None:
     run = RunData.read(run_dir)
     fig = learning_figure(run, X)
-    state, action, reward = fig.axes
+    state, action, active, reward = fig.axes
+    behaviors = ["wall_avoidance", "teleoperation", "target_following", "target_recovery"]
+    assert [line.get_label() for line in active.lines] == behaviors  # the priority order
+    for line, name in zip(active.lines, behaviors, strict=True):
+        assert np.array_equal(line.get_ydata(), run.floats(f"{name}.activation"))
     by_label = {line.get_label(): line for line in action.lines}
     assert np.array_equal(
         by_label["target_following action"].get_ydata(),
