@@ -802,8 +802,11 @@ def plot(
             written = draw_run(runs[0], out_dir or runs[0].path / "figures", fmt.value, task)
         else:
             written = draw_convergence(runs, out_dir or Path("figures"), fmt.value)
-    except (OSError, ValueError) as e:
-        print_plain(f"{out_dir or 'figures'}: cannot draw: {_why(e)}", err)
+    except OSError as e:  # where the figures go
+        print_plain(f"{e.filename or out_dir or 'figures'}: cannot write: {_why(e)}", err)
+        raise typer.Exit(EXIT_INVALID) from None
+    except ValueError as e:  # a run's file holds what no run of missionkit writes
+        print_plain(f"{run_dirs[0] if len(runs) == 1 else 'the runs'}: cannot draw: {e}", err)
         raise typer.Exit(EXIT_INVALID) from None
     for path in written:
         out.print(escape(str(path)), highlight=False)

@@ -49,9 +49,6 @@ if TYPE_CHECKING:
 FloatArray = np.ndarray[Any, np.dtype[np.float64]]
 IntArray = np.ndarray[Any, np.dtype[np.intp]]
 
-#: File formats a figure can be written in (matplotlib's names).
-FORMATS = ("png", "svg", "pdf")
-
 #: Rewards the papers' convergence figures average over (001 Fig. 12: "the averaged
 #: rewards over the last 20 iterations").
 CURVE_WINDOW = 20
@@ -211,6 +208,7 @@ def converged_at(curve: FloatArray) -> int | None:
     """The iteration (from 1) at which the full window first reaches the threshold, the
     papers' convergence (REFERENCE §3), or None."""
     full = curve[CURVE_WINDOW - 1 :]
+    # differences of running sums round where the runner's window sums exactly
     hits = np.flatnonzero(full >= CONVERGENCE_THRESHOLD - 1e-9)
     return int(hits[0]) + CURVE_WINDOW if hits.size else None
 
@@ -221,14 +219,14 @@ def converged_at(curve: FloatArray) -> int | None:
 def draw_run(run: RunData, out: Path, fmt: str = "png", task: str | None = None) -> list[Path]:
     """Every figure of one run into ``out`` (made if missing); the files written. With
     ``task``, the trajectory and the time series show that task's rows only."""
+    from missionkit.learning.sonql import SONQL
+
     out.mkdir(parents=True, exist_ok=True)
     written = [save_figure(trajectory_figure(run, task), out / f"trajectory.{fmt}")]
     for ref in run.learned:
         written.append(save_figure(learning_figure(run, ref, task), out / f"learning_{ref}.{fmt}"))
         checkpoint = run.path / "weights" / f"{ref}.pt"
         if checkpoint.is_file():
-            from missionkit.learning.sonql import SONQL
-
             fig = policy_figure(SONQL.load(checkpoint), ref, run.state_names(ref))
             written.append(save_figure(fig, out / f"policy_{ref}.{fmt}"))
         if learning_curve(run, ref).size:

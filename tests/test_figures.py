@@ -255,3 +255,20 @@ def test_plot_of_several_runs_takes_no_task(run_dir: Path, tmp_path: Path) -> No
     code, output = invoke("plot", run_dir, run_dir, "--task", "hold", "--out", tmp_path / "f")
     assert code == 2
     assert "--task: draws one run's part" in output
+
+
+def test_plot_into_a_place_it_cannot_write_exits_2(run_dir: Path, tmp_path: Path) -> None:
+    blocker = tmp_path / "file"
+    blocker.write_text("not a directory", encoding="utf-8")
+    code, output = invoke("plot", run_dir, "--out", blocker / "figures")
+    assert code == 2
+    assert "cannot write" in output
+
+
+def test_plot_of_a_run_with_a_damaged_checkpoint_exits_2(run_dir: Path, tmp_path: Path) -> None:
+    damaged = tmp_path / "damaged"
+    shutil.copytree(run_dir, damaged, ignore=shutil.ignore_patterns("figures"))
+    (damaged / "weights" / f"{X}.pt").write_bytes(b"not a checkpoint")
+    code, output = invoke("plot", damaged)
+    assert code == 2
+    assert f"{damaged}: cannot draw: " in output.replace("\n", "")
