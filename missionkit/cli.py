@@ -470,6 +470,14 @@ def sweep(
         bool, typer.Option("--quiet", help="No progress display, no warnings.")
     ] = False,
     strict: StrictOption = False,
+    keep_runs: Annotated[
+        bool,
+        typer.Option(
+            "--keep-runs",
+            help="Keep each run's directory too, as `DIR/runs/seed-N` (for `show`, "
+            "`plot`, `--weights`; slower, and ~1 MB a URIS run).",
+        ),
+    ] = False,
 ) -> None:
     """Run a mission once per seed on a process pool and report across the seeds (exit 0
     when every run succeeds, 1 when one did not, a worker died or, with `--strict`, a run
@@ -494,7 +502,10 @@ def sweep(
     target, _ = _claim_out(out_dir, f"{loaded.mission.name}-sweep", "sweep")
     interrupt = _Interrupt()
     with _on_signals(interrupt):
-        runs, stopped = _sweep_into(target, file, seeds, overrides or [], workers, quiet, interrupt)
+        runs_dir = target / "runs" if keep_runs else None
+        runs, stopped = _sweep_into(
+            target, file, seeds, overrides or [], workers, quiet, interrupt, runs_dir
+        )
         interrupt.disarm()  # the runs are over: another signal does not cut their report short
         interrupted = stopped == INTERRUPTED
         doc = {"mission": loaded.mission.name, "file": file, "overrides": overrides or []}
@@ -521,6 +532,7 @@ def _sweep_into(
     workers: int | None,
     quiet: bool,
     interrupt: _Interrupt,
+    runs_dir: Path | None,
 ) -> tuple[list[dict[str, Any]], str | None]:
     """The summaries of the sweep's runs, each appended to ``summaries.jsonl`` as it comes,
     and what stopped it before its last seed: None, :data:`INTERRUPTED` (a signal, taken by
@@ -535,7 +547,8 @@ def _sweep_into(
     summaries = (target / "summaries.jsonl").open("w", encoding="utf-8")
     with summaries, progress as status:
         try:
-            for summary in iter_sweep(file, seeds, overrides, workers or os.cpu_count() or 1):
+            pool = workers or os.cpu_count() or 1
+            for summary in iter_sweep(file, seeds, overrides, pool, runs_dir):
                 # the report and the file count the same runs: a signal waits till both have it
                 with interrupt.held():
                     runs.append(summary)
@@ -685,11 +698,13 @@ def show(
         if isinstance(summary, dict) and "report" in summary:
             if with_events or with_policy:
                 option = "--events" if with_events else "--policy"
-                print_plain(
-                    f"{option}: {path.parent} is a sweep, which keeps its runs' summaries "
-                    "only (the command its report gives replays a run, with its files)",
-                    err,
+                kept = path.parent / "runs"
+                where = (
+                    f"the runs it kept are {kept}/seed-N"
+                    if kept.is_dir()
+                    else "the command its report gives replays a run, with its files"
                 )
+                print_plain(f"{option}: {path.parent} is a sweep, not a run ({where})", err)
                 raise typer.Exit(EXIT_INVALID)
             _print_sweep(summary, path.parent)
         else:
@@ -763,7 +778,10 @@ class FigureFormat(StrEnum):
 def plot(
     run_dirs: Annotated[
         list[Path],
-        typer.Argument(metavar="RUN...", help="Run directories (of `missionkit run`)."),
+        typer.Argument(
+            metavar="RUN...",
+            help="Run directories (of `missionkit run`), or a sweep that kept its runs.",
+        ),
     ],
     out_dir: Annotated[
         Path | None,
@@ -782,15 +800,22 @@ def plot(
 ) -> None:
     """Draw a run's figures as the papers draw theirs: the trajectory in the tank, and per
     learned DOF its states, actions and rewards, its policy and its convergence; with
-    several runs, their convergence side by side (exit 2 if a directory is not a run's)."""
-    from missionkit.figures import NotARun, RunData, draw_convergence, draw_run
+    several runs (or a sweep's), their convergence side by side (exit 2 if a directory is
+    not a run's)."""
+    from missionkit.figures import NotARun, RunData, draw_convergence, draw_run, sweep_runs
 
+    kept = sweep_runs(run_dirs[0]) if len(run_dirs) == 1 else None
+    if kept is not None:  # a sweep: its runs, its figures beside its report
+        out_dir = out_dir or run_dirs[0] / "figures"
+        if not kept:
+            print_plain(f"{run_dirs[0]}: the sweep kept no run yet", err)
+            raise typer.Exit(EXIT_INVALID)
     try:
-        runs = [RunData.read(d) for d in run_dirs]
+        runs = [RunData.read(d) for d in kept or run_dirs]
     except NotARun as e:
         print_plain(str(e), err)
         raise typer.Exit(EXIT_INVALID) from None
-    if task is not None and len(runs) > 1:
+    if task is not None and (len(runs) > 1 or kept is not None):
         print_plain("--task: draws one run's part; several runs draw their convergence", err)
         raise typer.Exit(EXIT_INVALID)
     if task is not None and task not in (names := dict.fromkeys(runs[0].columns["task"])):
@@ -798,7 +823,7 @@ def plot(
         print_plain(f"--task: {runs[0].path} has no task {task!r} (it ran: {have})", err)
         raise typer.Exit(EXIT_INVALID)
     try:
-        if len(runs) == 1:
+        if len(runs) == 1 and kept is None:
             written = draw_run(runs[0], out_dir or runs[0].path / "figures", fmt.value, task)
         else:
             written = draw_convergence(runs, out_dir or Path("figures"), fmt.value)

@@ -97,8 +97,8 @@ class RunData:
         if not csv_path.is_file():
             if (path / "report.json").exists() or (path / "summaries.jsonl").exists():
                 raise NotARun(
-                    f"{path}: a sweep, which keeps its runs' summaries only (the command its "
-                    "report gives replays a run, with its files)"
+                    f"{path}: a sweep that kept its runs' summaries only (`sweep --keep-runs` "
+                    "keeps each run; the command its report gives replays one)"
                 )
             what = "does not exist" if not path.exists() else "no telemetry.csv: not a run"
             raise NotARun(f"{path}: {what}")
@@ -177,6 +177,16 @@ class RunData:
 
     def label(self) -> str:
         return self.path.name if self.seed is None else f"seed {self.seed}"
+
+
+def sweep_runs(path: Path) -> list[Path] | None:
+    """The run directories a sweep kept (``sweep --keep-runs``), in seed order; None if
+    ``path`` is not such a sweep."""
+    runs = path / "runs"
+    if not (path / "summaries.jsonl").is_file() or not runs.is_dir():
+        return None
+    kept = [d for d in runs.iterdir() if d.name.startswith("seed-") and d.name[5:].isdigit()]
+    return sorted(kept, key=lambda d: int(d.name[5:]))
 
 
 def learning_curve(run: RunData, ref: str) -> FloatArray:

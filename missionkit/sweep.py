@@ -14,6 +14,7 @@ import signal
 import statistics
 from collections.abc import Iterable, Iterator, Sequence
 from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
 from typing import TYPE_CHECKING, Any, NamedTuple
 
 from missionkit.mission.models import (
@@ -31,9 +32,17 @@ WITHIN_ITERATIONS = 350
 GOOD_MEAN_REWARD = 0.7
 
 
-def run_seed(path: str, seed: int, overrides: Sequence[str] = ()) -> dict[str, Any]:
-    """The summary of one run of the mission at ``path`` (no run directory)."""
-    return _summary(_load(path, overrides), seed)
+def run_seed(
+    path: str, seed: int, overrides: Sequence[str] = (), runs_dir: Path | None = None
+) -> dict[str, Any]:
+    """The summary of one run of the mission at ``path``; with ``runs_dir``, its run
+    directory is ``runs_dir/seed-N`` (:func:`run_dir`), else it has none."""
+    return _summary(_load(path, overrides), seed, runs_dir)
+
+
+def run_dir(runs_dir: Path, seed: int) -> Path:
+    """Where a sweep that keeps its runs puts the run of ``seed``."""
+    return runs_dir / f"seed-{seed}"
 
 
 def _load(path: str, overrides: Sequence[str]) -> LoadedMission:
@@ -44,12 +53,13 @@ def _load(path: str, overrides: Sequence[str]) -> LoadedMission:
     return load_mission(path, overrides, plugin_specs(strict=False))
 
 
-def _summary(loaded: LoadedMission, seed: int) -> dict[str, Any]:
+def _summary(loaded: LoadedMission, seed: int, runs_dir: Path | None) -> dict[str, Any]:
     """The run's summary; a run that crashed (a bug) is a run that did not succeed, with
     its error, so that one seed does not lose the sweep the others."""
     from missionkit.runner import MissionRun, RunOptions
 
-    run = MissionRun(loaded, RunOptions(seed=seed))
+    out = None if runs_dir is None else run_dir(runs_dir, seed)
+    run = MissionRun(loaded, RunOptions(seed=seed, out=out))
     try:
         return run.run().summary
     except Exception as e:
@@ -67,11 +77,16 @@ def _ignore_signals() -> None:
 
 
 def iter_sweep(
-    path: str, seeds: Iterable[int], overrides: Sequence[str] = (), workers: int = 1
+    path: str,
+    seeds: Iterable[int],
+    overrides: Sequence[str] = (),
+    workers: int = 1,
+    runs_dir: Path | None = None,
 ) -> Iterator[dict[str, Any]]:
     """Summaries of one run per seed, in seed order, each as soon as it and those before
     it are done; ``workers > 1`` uses processes. Closing the iterator (or Ctrl-C in the
-    parent) cancels the runs not started.
+    parent) cancels the runs not started. With ``runs_dir``, each run keeps its run
+    directory there (:func:`run_dir`), as ``missionkit run --seed N --out`` would write it.
 
     The mission is loaded here first, so that an invalid one (or override) raises
     :class:`~missionkit.mission.errors.MissionInvalid` before any run starts.
@@ -80,11 +95,11 @@ def iter_sweep(
     loaded = _load(path, overrides)
     if workers <= 1:
         for s in seeds:
-            yield _summary(loaded, s)
+            yield _summary(loaded, s, runs_dir)
         return
     pool = ProcessPoolExecutor(workers, initializer=_ignore_signals)
     try:
-        futures = [pool.submit(run_seed, path, s, tuple(overrides)) for s in seeds]
+        futures = [pool.submit(run_seed, path, s, tuple(overrides), runs_dir) for s in seeds]
         for future in futures:
             yield future.result()
     finally:
@@ -92,10 +107,14 @@ def iter_sweep(
 
 
 def sweep(
-    path: str, seeds: Iterable[int], overrides: Sequence[str] = (), workers: int = 1
+    path: str,
+    seeds: Iterable[int],
+    overrides: Sequence[str] = (),
+    workers: int = 1,
+    runs_dir: Path | None = None,
 ) -> list[dict[str, Any]]:
     """Summaries of one run per seed, in seed order (:func:`iter_sweep`, all of them)."""
-    return list(iter_sweep(path, seeds, overrides, workers))
+    return list(iter_sweep(path, seeds, overrides, workers, runs_dir))
 
 
 def task_mean(summary: dict[str, Any], task: str, ref: str) -> float | None:

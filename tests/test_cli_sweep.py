@@ -375,3 +375,39 @@ def test_a_disarmed_handler_lets_the_report_of_a_whole_sweep_finish() -> None:
     interrupt(signal.SIGINT, None)
     with interrupt.held():
         interrupt(signal.SIGTERM, None)  # pending, and dropped at the end of the hold
+
+
+@pytest.mark.parametrize("workers", ["1", "2"])
+def test_a_sweep_that_keeps_its_runs_writes_each_as_run_would(
+    write_mission: Any, tmp_path: Path, workers: str
+) -> None:
+    path = write_mission(SHORT)
+    out = tmp_path / "sweep"
+    args = ("--seeds", "1,0", "--workers", workers, "--out", out, "--quiet", "--keep-runs")
+    code, output = invoke("sweep", path, *args)
+    assert code == 0, output
+    assert sorted(p.name for p in (out / "runs").iterdir()) == ["seed-0", "seed-1"]
+    for summary in lines(out / "summaries.jsonl"):
+        kept = out / "runs" / f"seed-{summary['seed']}"
+        on_disk = json.loads((kept / "summary.json").read_text())
+        assert without_wall_times(on_disk) == without_wall_times(summary)
+        alone = tmp_path / f"alone{summary['seed']}"  # the same run by `missionkit run`
+        code, _ = invoke("run", path, "--seed", str(summary["seed"]), "--out", alone, "--quiet")
+        assert code == 0
+        assert (kept / "telemetry.csv").read_bytes() == (alone / "telemetry.csv").read_bytes()
+    code, shown = invoke("show", out, "--policy")
+    assert code == 2 and f"the runs it kept are {out / 'runs'}/seed-N" in shown
+    code, shown = invoke("plot", out)  # their convergence, beside the report
+    assert code == 0, shown
+    assert {p.name for p in (out / "figures").iterdir()} == {"convergence_target_following.yaw.png"}
+    code, shown = invoke("plot", out, "--task", "hold")
+    assert code == 2 and "--task: draws one run's part" in shown
+
+
+def test_a_sweep_keeps_no_runs_unless_asked(write_mission: Any, tmp_path: Path) -> None:
+    out = tmp_path / "sweep"
+    code, output = invoke("sweep", write_mission(SHORT), "--seeds", "0", "--out", out, "--quiet")
+    assert code == 0, output
+    assert sorted(p.name for p in out.iterdir()) == ["report.json", "summaries.jsonl"]
+    code, shown = invoke("plot", out)
+    assert code == 2 and "`sweep --keep-runs` keeps each run" in shown

@@ -227,7 +227,7 @@ def test_a_run_cut_short_is_drawn_from_what_it_wrote(run_dir: Path, tmp_path: Pa
     [
         ("missing", "does not exist"),
         ("empty", "no telemetry.csv: not a run"),
-        ("sweep", "a sweep, which keeps its runs' summaries only"),
+        ("sweep", "a sweep that kept its runs' summaries only"),
         ("not_csv", "not the telemetry of a run of missionkit"),
     ],
 )
