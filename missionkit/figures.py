@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import json
 import math
-from collections.abc import Iterable, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from io import BytesIO
 from pathlib import Path
@@ -34,6 +34,7 @@ from missionkit.mission.models import CONVERGENCE_THRESHOLD
 from missionkit.mission.profile import TARGET_VARIABLES
 from missionkit.telemetry import (
     dof_spec,
+    lookup,
     read_json_lines,
     read_mission_data,
     read_telemetry,
@@ -267,12 +268,13 @@ def trajectory_figure(run: RunData, task: str | None = None) -> Figure:
     _draw_tank(ax, run.mission)
     x, y = run.floats("x"), run.floats("y")
     spans = [s for s in run.tasks() if task is None or s.name == task]
-    colors = _task_colors(spans)
+    colors = {name: f"C{i % 10}" for i, name in enumerate(dict.fromkeys(s.name for s in spans))}
+    named: set[str] = set()  # one legend entry a task, however many attempts
     for s in spans:
         stop = min(s.stop + 1, len(run))  # joined to the next task's first point
-        label = s.name if colors[s.name][1] else None
-        ax.plot(y[s.start : stop], x[s.start : stop], color=colors[s.name][0], lw=1.4, label=label)
-        colors[s.name] = (colors[s.name][0], False)
+        label = None if s.name in named else s.name
+        named.add(s.name)
+        ax.plot(y[s.start : stop], x[s.start : stop], color=colors[s.name], lw=1.4, label=label)
     rows = run.rows_of(task)
     if rows.size:
         tx, ty = run.floats("target_x")[rows], run.floats("target_y")[rows]
@@ -444,15 +446,16 @@ def _draw_tank(ax: Axes, mission: dict[str, Any]) -> None:
     """The tank's wall, and dashed where each repulsion behavior starts acting."""
     from matplotlib.patches import Circle, Rectangle
 
-    tank = _get(mission, "world", "tank")
+    tank = lookup(mission, "world", "tank")
     if not isinstance(tank, dict):
         return
-    insets = [
-        float(b["influence_distance"])
-        for b in (mission.get("behaviors") or {}).values()
-        if isinstance(b, dict) and b.get("type") == "repulsion" and "influence_distance" in b
-    ]
+    behaviors = lookup(mission, "behaviors")
     try:
+        insets = [
+            float(b["influence_distance"])
+            for b in (behaviors.values() if isinstance(behaviors, dict) else ())
+            if isinstance(b, dict) and b.get("type") == "repulsion" and "influence_distance" in b
+        ]
         if tank.get("shape") == "cylinder":
             radius = float(tank["diameter"]) / 2
             ax.add_patch(Circle((0, 0), radius, fill=False, color="black", lw=1.5))
@@ -478,13 +481,6 @@ def _draw_tank(ax: Axes, mission: dict[str, Any]) -> None:
             ax.set_ylim(-hx * 1.05, hx * 1.05)
     except (KeyError, TypeError, ValueError):
         return
-
-
-def _task_colors(spans: Iterable[TaskSpan]) -> dict[str, tuple[str, bool]]:
-    """A color per task name (and whether its legend entry is still to be drawn)."""
-    palette = [f"C{i}" for i in range(10)]
-    names = dict.fromkeys(s.name for s in spans)
-    return {n: (palette[i % len(palette)], True) for i, n in enumerate(names)}
 
 
 def _legend(ax: Axes) -> None:
@@ -539,14 +535,6 @@ def _greedy(learner: SONQL, states: FloatArray, actions: FloatArray) -> FloatArr
     q = learner.q(np.repeat(states, m, axis=0), np.tile(actions, n)).reshape(n, m)
     result: FloatArray = actions[q.argmax(axis=1)]
     return result
-
-
-def _get(data: Any, *keys: str) -> Any:
-    for k in keys:
-        if not isinstance(data, dict):
-            return None
-        data = data.get(k)
-    return data
 
 
 def _events(path: Path) -> list[dict[str, Any]]:

@@ -192,13 +192,19 @@ def read_mission_data(path: Path) -> dict[str, Any]:
     return data if isinstance(data, dict) else {}
 
 
+def lookup(data: Any, *keys: str) -> Any:
+    """``data[k1][k2]...`` of plain data read from a file, None where a key or a mapping is
+    missing."""
+    for key in keys:
+        data = data.get(key) if isinstance(data, Mapping) else None
+    return data
+
+
 def dof_spec(mission: Mapping[str, Any], ref: str) -> dict[str, Any]:
     """The declaration of the learned DOF ``ref`` (``behavior.dof``) in mission data, {} if
     it is not there."""
     behavior, _, dof = ref.rpartition(".")
-    spec: Any = mission
-    for key in ("behaviors", behavior, "dofs", dof):
-        spec = spec.get(key) if isinstance(spec, Mapping) else None
+    spec = lookup(mission, "behaviors", behavior, "dofs", dof)
     return spec if isinstance(spec, dict) else {}
 
 
