@@ -74,7 +74,7 @@ def test_plot_draws_every_figure_of_a_run_into_its_figures_directory(run_dir: Pa
 
 
 def test_drawing_a_run_again_gives_the_same_files(run_dir: Path, tmp_path: Path) -> None:
-    for fmt in ("png", "svg"):
+    for fmt in ("png", "svg", "pdf"):
         first, second = tmp_path / f"a{fmt}", tmp_path / f"b{fmt}"
         for out in (first, second):
             code, output = invoke("plot", run_dir, "--out", out, "--format", fmt)
