@@ -272,3 +272,13 @@ def test_plot_of_a_run_with_a_damaged_checkpoint_exits_2(run_dir: Path, tmp_path
     code, output = invoke("plot", damaged)
     assert code == 2
     assert f"{damaged}: cannot draw: " in output.replace("\n", "")
+
+
+def test_a_box_tank_is_drawn_as_its_rectangle(run_dir: Path) -> None:
+    run = RunData.read(run_dir)
+    run.mission["world"]["tank"] = {"shape": "box", "length": 6.0, "width": 4.0, "depth": 2.0}
+    patches = trajectory_figure(run).axes[0].patches
+    # north (x, the length) up, east (y, the width) right; the repulsion 0.6 m inside
+    widths = sorted(p.get_width() for p in patches)  # type: ignore[attr-defined]
+    heights = sorted(p.get_height() for p in patches)  # type: ignore[attr-defined]
+    assert widths == pytest.approx([4.0 - 1.2, 4.0]) and heights == pytest.approx([6.0 - 1.2, 6.0])
