@@ -7,7 +7,7 @@ the same figures.
   Fig. 13);
 - ``learning_<dof>``: a learned DOF's states, actions and rewards over the run (000 Figs.
   11-14 and 18-19, 002 Figs. 12-13), the behavior's action beside the coordinated action it
-  learns from;
+  learns from, and the behaviors' activations (000 Fig. 20);
 - ``policy_<dof>``: the greedy action over the state at the end, from the checkpoint, with
   the database's samples (001 Fig. 11, 002 Figs. 9-10);
 - ``convergence_<dof>``: the mean of the last 20 rewards over the learning iterations, of
