@@ -300,18 +300,30 @@ def learning_figure(run: RunData, ref: str, task: str | None = None) -> Figure:
     and its rewards with the mean of the last 20; the tasks shaded behind."""
     from matplotlib.figure import Figure
 
-    behavior, _, dof = ref.rpartition(".")
-    names = run.state_names(ref)
     rows = run.rows_of(task)
     t = run.floats("t")[rows]
     fig = Figure(figsize=(9.0, 8.5), layout="constrained")
-    state_ax, action_ax, active_ax, reward_ax = fig.subplots(
-        4, 1, sharex=True, height_ratios=[1, 1, 0.6, 1]
-    )
+    axes = fig.subplots(4, 1, sharex=True, height_ratios=[1, 1, 0.6, 1])
+    _state_panel(axes[0], run, ref, rows, t)
+    _action_panel(axes[1], run, ref, rows, t)
+    for name in run.behaviors():
+        axes[2].plot(t, run.floats(f"{name}.activation")[rows], lw=1.0, label=name)
+    axes[2].set_ylabel("activation")
+    axes[2].set_ylim(-0.05, 1.05)
+    _reward_panel(axes[3], run, ref, rows, t)
+    for ax in axes:
+        _legend(ax)
+    _shade_tasks(axes, run, task)
+    fig.suptitle(f"{ref}, {run.label()}")
+    return fig
+
+
+def _state_panel(ax: Axes, run: RunData, ref: str, rows: IntArray, t: FloatArray) -> None:
+    """The DOF's state variables, the reward regions of the first shaded behind."""
+    names = run.state_names(ref)
     for var, lo, hi, r in run.reward_regions(ref):
         if var == names[0]:
-            color = _REWARD_COLORS.get(r, "0.6")
-            state_ax.axhspan(lo, hi, color=color, alpha=0.18, lw=0)
+            ax.axhspan(lo, hi, color=_REWARD_COLORS.get(r, "0.6"), alpha=0.18, lw=0)
     # a state read from the camera is no state while the target is out of view: a gap
     unseen = (
         run.floats("target_seen")[rows] == 0
@@ -320,39 +332,34 @@ def learning_figure(run: RunData, ref: str, task: str | None = None) -> Figure:
     )
     for i, name in enumerate(names):
         values = run.floats(f"{ref}.s{i}")[rows]
-        state_ax.plot(t, np.where(unseen, np.nan, values), lw=1.0, label=name)
-    state_ax.set_ylabel("state")
-    _legend(state_ax)
-    proposed, executed = (
-        run.floats(f"{behavior}.{dof}")[rows],
-        run.floats(f"coordinated.{dof}")[rows],
+        ax.plot(t, np.where(unseen, np.nan, values), lw=1.0, label=name)
+    ax.set_ylabel("state")
+
+
+def _action_panel(ax: Axes, run: RunData, ref: str, rows: IntArray, t: FloatArray) -> None:
+    """The behavior's proposed action and the coordinated one, exploratory steps marked."""
+    behavior, _, dof = ref.rpartition(".")
+    proposed = run.floats(f"{behavior}.{dof}")[rows]
+    ax.plot(t, proposed, lw=1.0, label=f"{behavior} action")
+    ax.plot(
+        t, run.floats(f"coordinated.{dof}")[rows], lw=1.0, alpha=0.8, label="coordinated action"
     )
-    action_ax.plot(t, proposed, lw=1.0, label=f"{behavior} action")
-    action_ax.plot(t, executed, lw=1.0, alpha=0.8, label="coordinated action")
     explored = np.array([v == "1" for v in run.columns[f"{ref}.explore"]])[rows]
     if explored.any():
-        action_ax.plot(
-            t[explored], proposed[explored], ".", ms=3, color="black", label="exploratory"
-        )
-    action_ax.set_ylabel(f"{dof} action")
-    _legend(action_ax)
-    for name in run.behaviors():
-        active_ax.plot(t, run.floats(f"{name}.activation")[rows], lw=1.0, label=name)
-    active_ax.set_ylabel("activation")
-    active_ax.set_ylim(-0.05, 1.05)
-    _legend(active_ax)
+        ax.plot(t[explored], proposed[explored], ".", ms=3, color="black", label="exploratory")
+    ax.set_ylabel(f"{dof} action")
+
+
+def _reward_panel(ax: Axes, run: RunData, ref: str, rows: IntArray, t: FloatArray) -> None:
+    """Each reward, their mean over the last 20 and the convergence threshold."""
     rewards = run.floats(f"{ref}.reward")[rows]
-    reward_ax.plot(t, rewards, ".", ms=2, color="0.4", label="reward")
-    reward_ax.plot(t, run.floats(f"{ref}.mean20")[rows], lw=1.2, label="mean of the last 20")
-    reward_ax.axhline(CONVERGENCE_THRESHOLD, ls=":", color="black", lw=0.8)
+    ax.plot(t, rewards, ".", ms=2, color="0.4", label="reward")
+    ax.plot(t, run.floats(f"{ref}.mean20")[rows], lw=1.2, label="mean of the last 20")
+    ax.axhline(CONVERGENCE_THRESHOLD, ls=":", color="black", lw=0.8)
     if np.isfinite(rewards).any():  # the papers' -1..1 at least, so that all 1s is not a blur
-        reward_ax.set_ylim(min(-1.05, np.nanmin(rewards)), max(1.05, np.nanmax(rewards)))
-    reward_ax.set_ylabel("reward")
-    reward_ax.set_xlabel("time (s)")
-    _legend(reward_ax)
-    _shade_tasks([state_ax, action_ax, active_ax, reward_ax], run, task)
-    fig.suptitle(f"{ref}, {run.label()}")
-    return fig
+        ax.set_ylim(min(-1.05, np.nanmin(rewards)), max(1.05, np.nanmax(rewards)))
+    ax.set_ylabel("reward")
+    ax.set_xlabel("time (s)")
 
 
 def policy_figure(learner: SONQL, ref: str, names: Sequence[str]) -> Figure:
