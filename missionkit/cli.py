@@ -779,7 +779,7 @@ def plot(
     run_dirs: Annotated[
         list[Path],
         typer.Argument(
-            metavar="RUN...",
+            metavar="RUN",
             help="Run directories (of `missionkit run`), or a sweep that kept its runs.",
         ),
     ],
