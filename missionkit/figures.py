@@ -279,6 +279,7 @@ def trajectory_figure(run: RunData, task: str | None = None) -> Figure:
     if rows.size:
         tx, ty = run.floats("target_x")[rows], run.floats("target_y")[rows]
         ax.plot(ty, tx, "--", color="0.35", lw=1.0, label="target")
+        ax.plot(ty[0], tx[0], "*", color="0.35", ms=9, label="target start")  # a still one too
         ax.plot(y[rows[0]], x[rows[0]], "o", color="black", ms=6, label="vehicle start")
         ax.plot(y[rows[-1]], x[rows[-1]], "s", color="black", ms=6, label="vehicle end")
     hits = _collision_rows(run, rows)

@@ -123,7 +123,7 @@ def test_the_trajectory_draws_a_task_alone(run_dir: Path) -> None:
     rows = run.rows_of("learn_x")
     fig = trajectory_figure(run, "learn_x")
     lines = {line.get_label(): line for line in fig.axes[0].lines}
-    assert set(lines) >= {"learn_x", "target", "vehicle start", "vehicle end"}
+    assert set(lines) >= {"learn_x", "target", "target start", "vehicle start", "vehicle end"}
     assert "learn_yaw" not in lines and "hold" not in lines
     vehicle = lines["learn_x"]
     # east right, north up; the task's rows and the next task's first point
