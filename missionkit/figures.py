@@ -54,6 +54,10 @@ IntArray = np.ndarray[Any, np.dtype[np.intp]]
 #: rewards over the last 20 iterations").
 CURVE_WINDOW = 20
 
+#: How much a run's depth must change for the trajectory to show it (m): URIS holds its
+#: depth within centimetres, ODIN learning Z moves by metres.
+DEPTH_VIEW = 0.25
+
 #: Points per axis of the policy map's state grid.
 POLICY_GRID = 81
 
@@ -260,11 +264,19 @@ def draw_convergence(runs: Sequence[RunData], out: Path, fmt: str = "png") -> li
 
 def trajectory_figure(run: RunData, task: str | None = None) -> Figure:
     """The paths from above, north (x) up and east (y) right as z points down; each task in
-    its own color, the target dashed, the wall and where its repulsion starts."""
+    its own color, the target dashed, the wall and where its repulsion starts. A vehicle
+    that changes depth (ODIN learning Z) gets the depths over time below."""
     from matplotlib.figure import Figure
 
-    fig = Figure(figsize=(6.4, 6.0), layout="constrained")
-    ax = fig.add_subplot()
+    rows = run.rows_of(task)
+    z = run.floats("z")[rows]
+    deep = bool(rows.size) and float(np.nanmax(z) - np.nanmin(z)) > DEPTH_VIEW
+    fig = Figure(figsize=(6.4, 8.4 if deep else 6.0), layout="constrained")
+    if deep:
+        ax, depth_ax = fig.subplots(2, 1, height_ratios=[3, 1])
+        _depth_panel(depth_ax, run, rows)
+    else:
+        ax = fig.add_subplot()
     _draw_tank(ax, run.mission)
     x, y = run.floats("x"), run.floats("y")
     spans = [s for s in run.tasks() if task is None or s.name == task]
@@ -275,7 +287,6 @@ def trajectory_figure(run: RunData, task: str | None = None) -> Figure:
         label = None if s.name in named else s.name
         named.add(s.name)
         ax.plot(y[s.start : stop], x[s.start : stop], color=colors[s.name], lw=1.4, label=label)
-    rows = run.rows_of(task)
     if rows.size:
         tx, ty = run.floats("target_x")[rows], run.floats("target_y")[rows]
         ax.plot(ty, tx, "--", color="0.35", lw=1.0, label="target")
@@ -292,6 +303,21 @@ def trajectory_figure(run: RunData, task: str | None = None) -> Figure:
     ax.set_title(f"{name}, {run.label()}" + (f": {task}" if task else ""))
     _legend(ax)
     return fig
+
+
+def _depth_panel(ax: Axes, run: RunData, rows: IntArray) -> None:
+    """The vehicle's and the target's depth over time, down as in the water."""
+    t = run.floats("t")[rows]
+    ax.plot(t, run.floats("z")[rows], lw=1.2, color="black", label="vehicle")
+    ax.plot(t, run.floats("target_z")[rows], "--", lw=1.0, color="0.35", label="target")
+    depth = lookup(run.mission, "world", "tank", "depth")
+    if isinstance(depth, int | float):
+        ax.set_ylim(float(depth), 0.0)
+    else:
+        ax.invert_yaxis()
+    ax.set_xlabel("time (s)")
+    ax.set_ylabel("depth (m)")
+    _legend(ax)
 
 
 def learning_figure(run: RunData, ref: str, task: str | None = None) -> Figure:

@@ -282,3 +282,14 @@ def test_a_box_tank_is_drawn_as_its_rectangle(run_dir: Path) -> None:
     widths = sorted(p.get_width() for p in patches)  # type: ignore[attr-defined]
     heights = sorted(p.get_height() for p in patches)  # type: ignore[attr-defined]
     assert widths == pytest.approx([4.0 - 1.2, 4.0]) and heights == pytest.approx([6.0 - 1.2, 6.0])
+
+
+def test_a_vehicle_that_changes_depth_gets_its_depths_below(run_dir: Path) -> None:
+    run = RunData.read(run_dir)
+    assert len(trajectory_figure(run).axes) == 1  # URIS holds its depth
+    run.columns["z"] = [f"{0.3 + 0.01 * (i % 80):.3f}" for i in range(len(run))]  # ODIN's dives
+    _, depth = trajectory_figure(run).axes
+    lines = {line.get_label(): line for line in depth.lines}
+    assert np.array_equal(lines["vehicle"].get_ydata(), run.floats("z"))
+    assert np.array_equal(lines["target"].get_ydata(), run.floats("target_z"))
+    assert depth.get_ylim() == (1.2, 0.0)  # the tank's depth, down
