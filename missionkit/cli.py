@@ -625,7 +625,7 @@ def _print_sweep(doc: dict[str, Any], target: Path) -> None:
     from rich.table import Table
 
     from missionkit.display import number
-    from missionkit.mission.models import mean_reward_measure
+    from missionkit.mission.models import mean_reward_measure, task_measure
     from missionkit.sweep import GOOD_MEAN_REWARD
 
     seeds = doc["seeds"]
@@ -651,7 +651,7 @@ def _print_sweep(doc: dict[str, Any], target: Path) -> None:
         worst = ", ".join(f"{seed} ({number(v, '.3f')})" for seed, v in low[:8])
         more = ", ..." if len(low) > 8 else ""
         if ":" not in measure:  # a report from before `expect`: keyed by the DOF
-            measure = f"{mean_reward_measure(measure, GOOD_MEAN_REWARD)} in {doc['focus']}"
+            measure = task_measure(mean_reward_measure(measure, GOOD_MEAN_REWARD), doc["focus"])
         out.print(f"not met: {escape(measure)}, in {_count(len(low), 'run')}: seeds {worst}{more}")
         out.print(f"  the worst: {replay(low[0][0])}")
     out.print(f"summaries: {escape(str(target / 'summaries.jsonl'))}")

@@ -210,8 +210,10 @@ class ActiveTask:
         for measure, bar, dof in expect.bars():
             value = self.least_wall if dof is None else means.get(dof)
             met = value is not None and (value > bar if dof is None else value >= bar)
-            v = Verdict(measure=measure, bar=bar, value=value, met=met if judged else None)
-            out.append(v if dof is None else Verdict(**v, dof=dof))
+            verdict = Verdict(measure=measure, bar=bar, value=value, met=met if judged else None)
+            if dof is not None:
+                verdict["dof"] = dof
+            out.append(verdict)
         return out
 
     def holds(self, cond: Condition, t: float, facts: StepFacts) -> str | None:

@@ -32,7 +32,12 @@ from missionkit.deliberative import (
     active_command,
 )
 from missionkit.mission.loader import LoadedMission
-from missionkit.mission.models import CONVERGENCE_THRESHOLD, CONVERGENCE_WINDOW, RestartFrom
+from missionkit.mission.models import (
+    CONVERGENCE_THRESHOLD,
+    CONVERGENCE_WINDOW,
+    RestartFrom,
+    task_measure,
+)
 from missionkit.sim.control import LowLevelControl
 from missionkit.sim.sensors import Camera, Positioning
 from missionkit.sim.target import TargetMover
@@ -666,7 +671,7 @@ class MissionRun:
             # over the runs that reach each task, and holds a mission that declares none to
             # 0.7 in its focus task
             "expects": [
-                f"{measure} in {t.name}"
+                task_measure(measure, t.name)
                 for t in self.mission.tasks
                 for measure, _, _ in (t.expect.bars() if t.expect else ())
             ],

@@ -21,6 +21,7 @@ from missionkit.mission.models import (
     CONVERGENCE_THRESHOLD,
     CONVERGENCE_WINDOW,
     mean_reward_measure,
+    task_measure,
 )
 
 if TYPE_CHECKING:
@@ -232,7 +233,7 @@ def expected(runs: Sequence[dict[str, Any]], focus: str | None = None) -> dict[s
             if last["met"] is None:  # cut short by a signal or a crash: not judged
                 continue
             bar = out.setdefault(
-                f"{measure} in {task}", Bar(task, last.get("dof"), last["bar"], {})
+                task_measure(measure, task), Bar(task, last.get("dof"), last["bar"], {})
             )
             if bar.dof is None:
                 walls = [e["value"] for e in es if e["value"] is not None]
@@ -253,7 +254,7 @@ def _held_to_good(runs: Sequence[dict[str, Any]], focus: str | None) -> dict[str
             seeds: dict[int, tuple[float | None, bool]] = {
                 seed: (m, m >= GOOD_MEAN_REWARD) for seed, m in means.items()
             }
-            out[f"{mean_reward_measure(ref, GOOD_MEAN_REWARD)} in {focus}"] = Bar(
+            out[task_measure(mean_reward_measure(ref, GOOD_MEAN_REWARD), focus)] = Bar(
                 focus, ref, GOOD_MEAN_REWARD, seeds
             )
     return out

@@ -625,6 +625,12 @@ def mean_reward_measure(ref: str, bar: float) -> str:
     return f"{ref}: mean reward >= {bar:g}"
 
 
+def task_measure(measure: str, task: str) -> str:
+    """A bar's name where a run's summary lists it and a sweep counts it: the measure in
+    the task that expects it (``"...: mean reward >= 0.7 in follow_circle"``)."""
+    return f"{measure} in {task}"
+
+
 class Expect(StrictModel):
     """What a task should show when it has run: the bars of the experiment it stands for
     (how well a learned policy follows, how far the vehicle keeps off the wall). A run
