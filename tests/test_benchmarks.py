@@ -83,3 +83,38 @@ def test_papers_figures_draws_each_figure_from_runs_of_the_shipped_missions(
     assert "001_fig12_uris_yaw_convergence.png" in {p.name for p in written}
     assert len(written) == 12
     assert all(p.read_bytes().startswith(b"\x89PNG") for p in written)
+
+
+def test_bench_dqn_sets_the_learners_on_the_same_episodes(tmp_path: Path) -> None:
+    """A short variant: each learner's row, SONQL's figures those of the run it stands for."""
+    from missionkit.envs import episode_mission
+    from missionkit.mission.loader import load_mission
+    from missionkit.runner import RunOptions, run_mission
+
+    out = tmp_path / "dqn.json"
+    options = ["--seeds", "0", "--max-sim-time", "40", "--workers", "1", "--json", str(out)]
+    learners = ["--learners", "sonql,dqn-table1,random"]
+    done = subprocess.run(
+        [sys.executable, str(ROOT / "benchmarks" / "bench_dqn.py"), *options, *learners],
+        capture_output=True,
+        text=True,
+        timeout=300,
+        cwd=ROOT,
+    )
+    assert done.returncode == 0, done.stderr
+    rows = {r["learner"]: r for r in json.loads(out.read_text())["runs"]}
+    assert set(rows) == {"sonql", "dqn-table1", "random"}
+    x = "target_following.x"
+    loaded = load_mission(ROOT / "missions" / "uris_follow.yaml")
+    summary = run_mission(
+        episode_mission(loaded, x, "follow_circle"), RunOptions(seed=0, max_sim_time=40)
+    ).summary
+    assert rows["sonql"]["learning_iterations"] == summary["learning"][x]["learning_iterations"]
+    assert (
+        rows["sonql"]["iterations_to_converge"] == summary["learning"][x]["iterations_to_converge"]
+    )
+    for row in rows.values():
+        assert row["learning_iterations"] > 0 and row["wall_ms_per_step"] > 0
+        assert row["outcome"] == "interrupted"  # the 40 s cap, in learn_x
+    for learner in rows:
+        assert f"| {learner} |" in done.stdout

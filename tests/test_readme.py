@@ -5,6 +5,8 @@ from __future__ import annotations
 import re
 from pathlib import Path
 
+import pytest
+
 ROOT = Path(__file__).resolve().parent.parent
 
 
@@ -45,3 +47,24 @@ def test_the_readmes_missions_validate(tmp_path: Path) -> None:
         path = tmp_path / f"m{k}.yaml"
         path.write_text(yaml.safe_dump(block), encoding="utf-8")
         load_mission(path)
+
+
+def test_the_readmes_python_runs(
+    monkeypatch: pytest.MonkeyPatch, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """Its Python examples run as written, but shorter."""
+    text = (ROOT / "README.md").read_text(encoding="utf-8")
+    blocks = re.findall(r"```python\n(.+?)\n```", text, re.S)
+    assert blocks
+    monkeypatch.chdir(ROOT)
+    monkeypatch.setenv("SB3_LOGDIR", str(tmp_path))  # SB3's logger folder, not in /tmp
+    shorter = {"total_timesteps=4000": "total_timesteps=40", "range(16)": "range(2)"}
+    for code in blocks:
+        short = code
+        for long, brief in shorter.items():
+            short = short.replace(long, brief)
+        assert short != code
+        exec(compile(short, "README.md", "exec"), {})  # the project's own text, not input
+    printed = capsys.readouterr().out
+    assert "\ninterrupted {'iterations_to_converge':" in "\n" + printed  # DofEnv's episode
+    assert "follow_circle" in printed  # the sweep's report

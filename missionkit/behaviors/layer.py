@@ -217,9 +217,11 @@ class BehaviorLayer:
 
     # ------------------------------------------------------------------ checkpoints
     def save_weights(self, directory: str | os.PathLike[str]) -> dict[str, Path]:
-        """Checkpoint every learned DOF into ``directory`` (atomic writes)."""
+        """Checkpoint every learned DOF into ``directory`` (atomic writes); those written
+        (an outside agent in a DOF's place keeps its own)."""
         d = Path(directory)
-        return {ref: u.learner.save(d / f"{ref}.pt") for ref, u in self.units.items()}
+        saved = {ref: u.learner.save(d / f"{ref}.pt") for ref, u in self.units.items()}
+        return {ref: path for ref, path in saved.items() if path is not None}
 
     def load_weights(self, path: str | os.PathLike[str]) -> list[str]:
         """Load the checkpoints of a run directory (or its ``weights/`` folder) into the

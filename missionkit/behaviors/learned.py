@@ -44,7 +44,8 @@ from missionkit.mission.models import DofMode
 from missionkit.mission.profile import VehicleProfile
 
 if TYPE_CHECKING:
-    from missionkit.learning.sonql import SONQL, SONQLSettings
+    from missionkit.learning.learner import Learner
+    from missionkit.learning.sonql import SONQLSettings
 
 __all__ = [
     "MODES",
@@ -196,7 +197,7 @@ class LearnedDof:
         self._needs_target = spec.reads_target()
         self.reward_fn = RewardFunction(spec.reward)
         self.settings = learner_settings(spec, seed, period)
-        self._learner = SONQL(self.settings)
+        self._learner: Learner = SONQL(self.settings)
         self._adapt_below = spec.sonql.adapt_below
         self._lost = spec.reward.lost
         self._mode: DofMode = "greedy"
@@ -224,11 +225,12 @@ class LearnedDof:
         self._mode = mode
 
     @property
-    def learner(self) -> SONQL:
+    def learner(self) -> Learner:
+        """Its SONQL learner, or whatever took its place (:mod:`missionkit.envs`'s agent)."""
         return self._learner
 
     @learner.setter
-    def learner(self, learner: SONQL) -> None:
+    def learner(self, learner: Learner) -> None:
         dim = learner.settings.state_dim
         if dim != len(self.state_vars):
             raise ValueError(
