@@ -276,7 +276,7 @@ class DofEnv(gymnasium.Env[np.ndarray, np.int64]):
         ``interrupted``), its files written as a Ctrl-C would leave them."""
         if self._run is None or self._seat is None:
             return
-        self._run.request_stop()
+        self._run.request_stop("the environment ended the episode")
         self._seat.give(None)
         message = self._from_run.get()
         while message.state is not None:  # cannot happen once closed, but never hang on it

@@ -190,6 +190,7 @@ class MissionRun:
         self.last_wall = math.inf
         self.target_seen = False
         self.stop_requested = threading.Event()
+        self._stop_reason = "interrupted by a signal"
         self.wall_start = 0.0
         self.task: ActiveTask | None = None
         self.tasks_run: list[ActiveTask] = []  # every task started, the current one last
@@ -499,8 +500,10 @@ class MissionRun:
         """The least true hull-to-wall distance so far (the tasks keep their own)."""
         return min((task.min_wall for task in self.tasks_run), default=math.inf)
 
-    def request_stop(self) -> None:
-        """Ask the run to end after the current step (signal handlers call this)."""
+    def request_stop(self, reason: str = "interrupted by a signal") -> None:
+        """Ask the run to end after the current step, its task ``interrupted`` for
+        ``reason`` (signal handlers call this; so does a gymnasium environment closed)."""
+        self._stop_reason = reason
         self.stop_requested.set()
 
     def run(self, on_step: Callable[[MissionRun], None] | None = None) -> RunResult:
@@ -583,10 +586,10 @@ class MissionRun:
             self.target.set_motion(motion)
         while True:
             if self.stop_requested.is_set():
-                return TaskEnd("interrupted", "interrupted by a signal")
+                return TaskEnd("interrupted", self._stop_reason)
             cap = self.options.max_sim_time
             if cap is not None and self.t >= cap:
-                return TaskEnd("interrupted", f"stopped at the {cap:g} s cap of the sweep")
+                return TaskEnd("interrupted", f"stopped at the {cap:g} s cap on its simulated time")
             seen_before = self.target_seen
             try:
                 facts, row = self._behavior_step()

@@ -204,6 +204,7 @@ def test_close_mid_episode_ends_the_run_as_interrupted(mission: Path) -> None:
     env.close()
     assert threading.active_count() == before
     assert env.summaries[-1]["outcome"] == "interrupted"
+    assert env.summaries[-1]["tasks"][-1]["reason"] == "the environment ended the episode"
     with pytest.raises(RuntimeError, match="before reset"):
         env.step(0)
 
