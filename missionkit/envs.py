@@ -170,6 +170,9 @@ class DofEnv(gymnasium.Env[np.ndarray, np.int64]):
     nothing. ``max_sim_time``: end an episode at this simulated time (a short variant).
     ``through``: the last task of an episode (None: the DOF's learning task; a later one,
     such as ``follow_circle``, to see the agent's policy at work after it learned).
+    ``overrides``: ``--set``'s ``path=value`` strings, for a mission given as a file. The
+    agent drives the DOF wherever it acts, in the tasks before its learning task too (the
+    shipped missions keep it idle there).
     After each episode, :attr:`summaries` holds its run's summary.
     """
 
@@ -186,7 +189,12 @@ class DofEnv(gymnasium.Env[np.ndarray, np.int64]):
         through: str | None = None,
         overrides: Sequence[str] = (),
     ) -> None:
-        loaded = mission if isinstance(mission, LoadedMission) else load_mission(mission, overrides)
+        if isinstance(mission, LoadedMission):
+            if overrides:
+                raise ValueError("overrides apply to a mission file, not to a loaded mission")
+            loaded = mission
+        else:
+            loaded = load_mission(mission, overrides)
         self.loaded = episode_mission(loaded, dof, through)
         self.dof = dof
         spec = _dof(self.loaded, dof)

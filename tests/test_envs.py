@@ -243,3 +243,11 @@ def test_a_stable_baselines3_dqn_learns_in_it(mission: Path) -> None:
     env.close()
     assert model.num_timesteps == 60
     assert env.summaries and env.summaries[0]["learning"][X]["learning_iterations"] > 0
+
+
+def test_overrides_change_the_mission_as_set_does(mission: Path) -> None:
+    env = DofEnv(mission, X, overrides=["tasks.1.timeout=7.5"])
+    _play(env)
+    assert env.summaries[0]["tasks"][-1]["reason"] == "timeout after 7.5 s"
+    with pytest.raises(ValueError, match="not to a loaded mission"):
+        DofEnv(env.loaded, X, overrides=["seed=1"])
