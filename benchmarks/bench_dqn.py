@@ -2,7 +2,7 @@
 
     .venv/bin/python benchmarks/bench_dqn.py [--mission uris_follow] [--dof target_following.x]
         [--seeds 0-7] [--learners sonql,sonql-frozen,dqn-zoo,dqn-table1,random,still]
-        [--workers 2] [--max-sim-time S] [--json PATH]
+        [--workers 2] [--full-budget] [--max-sim-time S] [--json PATH]
 
 Every learner meets the same episodes, side by side in one run, seed by seed: the mission
 (``missionkit.envs.episode_mission``) through its focus task (``follow_circle``), the DOF's
@@ -33,10 +33,11 @@ Learners:
   network (SONQL's has no lagging copy). It learns from the action it chose, SONQL from the
   executed one (they differ when the repulsion acts);
 - ``random``: a uniform grid action at each step; ``still``: 0 at each step. They learn
-  nothing, and show what the convergence measures give without learning (their focus task
-  is not run: there is no policy to show).
+  nothing, and show what the measures give without learning.
 
-Writes ``benchmarks/out/dqn.json`` (every run's figures).
+``--full-budget`` makes every learner's learning task run its whole timeout (it does not
+end when the DOF converges): a DQN's best chance, as it trains more. Any mission and
+learned DOF serve (``--mission``, ``--dof``). Writes ``benchmarks/out/dqn.json`` (every run's figures).
 """
 
 from __future__ import annotations

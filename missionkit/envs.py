@@ -270,7 +270,7 @@ class DofEnv(gymnasium.Env[np.ndarray, np.int64]):
 
     def _finish(self, message: _Message) -> dict[str, Any]:
         """The run's end: its thread joined, its summary kept (its error raised)."""
-        assert self._thread is not None
+        assert self._thread is not None and message.state is None
         self._thread.join()
         self._run = self._seat = self._thread = None
         if message.error is not None:
@@ -285,12 +285,8 @@ class DofEnv(gymnasium.Env[np.ndarray, np.int64]):
         if self._run is None or self._seat is None:
             return
         self._run.request_stop("the environment ended the episode")
-        self._seat.give(None)
-        message = self._from_run.get()
-        while message.state is not None:  # cannot happen once closed, but never hang on it
-            self._seat.give(None)
-            message = self._from_run.get()
-        self._finish(message)
+        self._seat.give(None)  # a closed seat asks for no more actions: the run's end is next
+        self._finish(self._from_run.get())
 
     def _info(self) -> dict[str, Any]:
         run = self._run
