@@ -37,7 +37,8 @@ Learners:
 
 ``--full-budget`` makes every learner's learning task run its whole timeout (it does not
 end when the DOF converges): a DQN's best chance, as it trains more. Any mission and
-learned DOF serve (``--mission``, ``--dof``). Writes ``benchmarks/out/dqn.json`` (every run's figures).
+learned DOF serve (``--mission``, ``--dof``). Writes ``benchmarks/out/dqn.json`` (every
+run's figures).
 """
 
 from __future__ import annotations
