@@ -285,8 +285,11 @@ class DofEnv(gymnasium.Env[np.ndarray, np.int64]):
         if self._run is None or self._seat is None:
             return
         self._run.request_stop("the environment ended the episode")
-        self._seat.give(None)  # a closed seat asks for no more actions: the run's end is next
-        self._finish(self._from_run.get())
+        self._seat.give(None)  # a closed seat asks for no more actions
+        message = self._from_run.get()
+        while message.state is not None:  # one no step took (its wait cut short by Ctrl-C)
+            message = self._from_run.get()
+        self._finish(message)
 
     def _info(self) -> dict[str, Any]:
         run = self._run

@@ -209,6 +209,17 @@ def test_close_mid_episode_ends_the_run_as_interrupted(mission: Path) -> None:
         env.step(0)
 
 
+def test_close_after_a_step_cut_short_still_ends_the_run(mission: Path) -> None:
+    """A Ctrl-C in step() leaves the action given and the next state unread; close() then
+    reads past it to the run's end."""
+    env = DofEnv(mission, X)
+    env.reset(seed=2)
+    assert env._seat is not None
+    env._seat.give(1.0)  # what step() does before it waits for the next state
+    env.close()
+    assert env.summaries[-1]["outcome"] == "interrupted"
+
+
 def test_an_error_in_the_run_reaches_the_agent(
     mission: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
