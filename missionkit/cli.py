@@ -9,6 +9,7 @@ needs it, so ``validate`` and ``schema`` stay quick.
 from __future__ import annotations
 
 import contextlib
+import importlib.util
 import io
 import json
 import shlex
@@ -16,7 +17,7 @@ import sys
 from collections.abc import Callable, Collection, Iterator
 from enum import StrEnum
 from pathlib import Path
-from typing import TYPE_CHECKING, Annotated, Any
+from typing import TYPE_CHECKING, Annotated, Any, NamedTuple
 
 import typer
 from rich.console import Console
@@ -70,6 +71,11 @@ err = Console(stderr=True, soft_wrap=True, highlight=False, emoji=False)
 class Format(StrEnum):
     text = "text"
     json = "json"
+
+
+class Backend(StrEnum):
+    process = "process"
+    ray = "ray"
 
 
 MissionFile = Annotated[str, typer.Argument(metavar="FILE", help="Mission file.")]
@@ -475,18 +481,42 @@ def sweep(
         typer.Option(
             "--keep-runs",
             help="Keep each run's directory too, as `DIR/runs/seed-N` (for `show`, "
-            "`plot`, `--weights`; slower, and ~1 MB a URIS run).",
+            "`plot`, `--weights`; slower, and ~1 MB a URIS run; on a Ray cluster, on the "
+            "disk of the node that ran it).",
         ),
     ] = False,
+    backend: Annotated[
+        Backend,
+        typer.Option(
+            "--backend",
+            help="Where the runs go: this machine's processes, or Ray (a local instance of "
+            "--workers CPUs, or the cluster at --address; `pip install 'missionkit[ray]'`).",
+        ),
+    ] = Backend.process,
+    address: Annotated[
+        str | None,
+        typer.Option(
+            "--address",
+            metavar="ADDR",
+            help="With --backend ray: the cluster's address (auto: the one this machine is "
+            "part of).",
+        ),
+    ] = None,
 ) -> None:
-    """Run a mission once per seed on a process pool and report across the seeds (exit 0
-    when every run succeeds, 1 when one did not, a worker died or, with `--strict`, a run
-    missed a bar, 2 invalid input, 130 interrupted)."""
+    """Run a mission once per seed on a process pool (or Ray) and report across the seeds
+    (exit 0 when every run succeeds, 1 when one did not, a worker died or, with `--strict`,
+    a run missed a bar, 2 invalid input, 130 interrupted)."""
     try:
         seeds = parse_seeds(seeds_text)
     except ValueError as e:
         print_plain(f"--seeds: {e}", err)
         raise typer.Exit(EXIT_INVALID) from None
+    if address is not None and backend is not Backend.ray:
+        print_plain("--address: a Ray cluster's address, for --backend ray", err)
+        raise typer.Exit(EXIT_INVALID)
+    if backend is Backend.ray and importlib.util.find_spec("ray") is None:
+        print_plain("--backend ray needs Ray: pip install 'missionkit[ray]'", err)
+        raise typer.Exit(EXIT_INVALID)
     loaded = _load_or_exit(file, overrides)
     for d in () if quiet else loaded.warnings:  # it runs all the same
         print_plain(d.format(), err)
@@ -503,9 +533,8 @@ def sweep(
     interrupt = _Interrupt()
     with _on_signals(interrupt):
         runs_dir = target / "runs" if keep_runs else None
-        runs, stopped = _sweep_into(
-            target, file, seeds, overrides or [], workers, quiet, interrupt, runs_dir
-        )
+        where = _Where(workers, runs_dir, backend.value, address)
+        runs, stopped = _sweep_into(target, file, seeds, overrides or [], where, quiet, interrupt)
         interrupt.disarm()  # the runs are over: another signal does not cut their report short
         interrupted = stopped == INTERRUPTED
         doc = {"mission": loaded.mission.name, "file": file, "overrides": overrides or []}
@@ -524,31 +553,40 @@ def sweep(
     raise typer.Exit(0 if ok and not (strict and any(map(unmet, runs))) else 1)
 
 
+class _Where(NamedTuple):
+    """Where a sweep's runs go: how many workers (None: one per CPU), on which backend
+    (Ray's cluster ``address``, if any), and where they keep their run directories."""
+
+    workers: int | None
+    runs_dir: Path | None
+    backend: str = "process"
+    address: str | None = None
+
+
 def _sweep_into(
     target: Path,
     file: str,
     seeds: list[int],
     overrides: list[str],
-    workers: int | None,
+    where: _Where,
     quiet: bool,
     interrupt: _Interrupt,
-    runs_dir: Path | None,
 ) -> tuple[list[dict[str, Any]], str | None]:
     """The summaries of the sweep's runs, each appended to ``summaries.jsonl`` as it comes,
     and what stopped it before its last seed: None, :data:`INTERRUPTED` (a signal, taken by
     ``interrupt``, the handler of SIGINT and SIGTERM) or a worker process that died."""
     import os
-    from concurrent.futures.process import BrokenProcessPool
 
-    from missionkit.sweep import iter_sweep
+    from missionkit.sweep import WorkerDied, iter_sweep
 
     runs: list[dict[str, Any]] = []
     progress = contextlib.nullcontext() if quiet else out.status("")
     summaries = (target / "summaries.jsonl").open("w", encoding="utf-8")
     with summaries, progress as status:
         try:
-            pool = workers or os.cpu_count() or 1
-            for summary in iter_sweep(file, seeds, overrides, pool, runs_dir):
+            pool = where.workers or os.cpu_count() or 1
+            runs_dir, backend, address = where.runs_dir, where.backend, where.address
+            for summary in iter_sweep(file, seeds, overrides, pool, runs_dir, backend, address):
                 # the report and the file count the same runs: a signal waits till both have it
                 with interrupt.held():
                     runs.append(summary)
@@ -559,7 +597,7 @@ def _sweep_into(
                     status.update(f"{len(runs)}/{len(seeds)} seeds run, {bad} did not succeed")
         except KeyboardInterrupt:
             return runs, INTERRUPTED
-        except BrokenProcessPool:  # a worker killed (out of memory, kill -9): cut short
+        except WorkerDied:  # a worker killed (out of memory, kill -9): cut short
             done = f"{len(runs)} of {len(seeds)} runs: {WORKER_DIED} (out of memory?)"
             print_plain(f"the sweep stopped after {done}", err)
             return runs, WORKER_DIED

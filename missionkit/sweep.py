@@ -1,9 +1,11 @@
 """Seed (and parameter) sweeps: many runs of one mission, each a pure function of its seed.
 
-Runs go to a process pool; each worker loads the mission itself (a path and overrides
-pickle, models need not), so the same call serves a laptop's cores today and a cluster's
-workers later. :func:`report` condenses the summaries into what a person compares across
-seeds (the ``missionkit sweep`` table, ``benchmarks/reproduce.py``'s markdown).
+Runs go to a process pool (each worker loads the mission itself: a path and overrides
+pickle, models need not) or to Ray (``backend="ray"``: a local Ray instance, or a
+cluster's workers, which get the loaded mission itself, so they need no copy of its
+files). Either way a run is the same run, so the summaries are the same. :func:`report`
+condenses the summaries into what a person compares across seeds (the ``missionkit sweep``
+table, ``benchmarks/reproduce.py``'s markdown).
 """
 
 from __future__ import annotations
@@ -14,6 +16,7 @@ import signal
 import statistics
 from collections.abc import Iterable, Iterator, Sequence
 from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures.process import BrokenProcessPool
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, NamedTuple
 
@@ -26,6 +29,18 @@ from missionkit.mission.models import (
 
 if TYPE_CHECKING:
     from missionkit.mission.loader import LoadedMission
+
+#: Where a sweep's runs go: processes of this machine, or Ray's workers.
+BACKENDS = ("process", "ray")
+
+
+class WorkerDied(RuntimeError):
+    """A worker process died mid-run (out of memory, kill -9): the sweep is cut short."""
+
+
+class BackendMissing(RuntimeError):
+    """The backend asked for is not installed (Ray is an optional dependency)."""
+
 
 #: The papers' bar for a learned DOF (000 §IV: X in 350 iterations, yaw in 200) and for
 #: following afterwards (the mean reward the issue asks of the learned policies).
@@ -83,28 +98,93 @@ def iter_sweep(
     overrides: Sequence[str] = (),
     workers: int = 1,
     runs_dir: Path | None = None,
+    backend: str = "process",
+    address: str | None = None,
 ) -> Iterator[dict[str, Any]]:
     """Summaries of one run per seed, in seed order, each as soon as it and those before
     it are done; ``workers > 1`` uses processes. Closing the iterator (or Ctrl-C in the
     parent) cancels the runs not started. With ``runs_dir``, each run keeps its run
     directory there (:func:`run_dir`), as ``missionkit run --seed N --out`` would write it.
+    ``backend="ray"`` runs them on Ray: the cluster at ``address`` (``"auto"``: the one
+    this machine is part of), else a local instance of ``workers`` CPUs.
 
     The mission is loaded here first, so that an invalid one (or override) raises
     :class:`~missionkit.mission.errors.MissionInvalid` before any run starts.
+    :class:`WorkerDied` when a worker dies; :class:`BackendMissing` when Ray is asked for
+    and not installed.
     """
+    if backend not in BACKENDS:
+        raise ValueError(f"backend '{backend}': one of {', '.join(BACKENDS)}")
     seeds = list(seeds)
     loaded = _load(path, overrides)
-    if workers <= 1:
+    if backend == "ray":
+        yield from _on_ray(loaded, seeds, workers, runs_dir, address)
+    elif workers <= 1:
         for s in seeds:
             yield _summary(loaded, s, runs_dir)
-        return
+    else:
+        yield from _on_pool(path, seeds, overrides, workers, runs_dir)
+
+
+def _on_pool(
+    path: str, seeds: list[int], overrides: Sequence[str], workers: int, runs_dir: Path | None
+) -> Iterator[dict[str, Any]]:
     pool = ProcessPoolExecutor(workers, initializer=_ignore_signals)
     try:
         futures = [pool.submit(run_seed, path, s, tuple(overrides), runs_dir) for s in seeds]
         for future in futures:
-            yield future.result()
+            try:
+                summary = future.result()
+            except BrokenProcessPool as e:
+                raise WorkerDied(str(e)) from e
+            yield summary
     finally:
         pool.shutdown(wait=True, cancel_futures=True)
+
+
+def _on_ray(
+    loaded: LoadedMission,
+    seeds: list[int],
+    workers: int,
+    runs_dir: Path | None,
+    address: str | None,
+) -> Iterator[dict[str, Any]]:
+    """The runs as Ray tasks, one CPU each; a Ray this call started is shut down after."""
+    try:
+        import ray
+        from ray.exceptions import RayError
+    except ImportError as e:
+        raise BackendMissing("the ray backend needs Ray: pip install 'missionkit[ray]'") from e
+    import logging
+
+    started = not ray.is_initialized()
+    if started:
+        ray.init(
+            address=address,
+            num_cpus=None if address is not None else workers,
+            include_dashboard=False,
+            log_to_driver=False,
+            logging_level=logging.WARNING,
+        )
+    try:
+        run = ray.remote(_summary)
+        mission = ray.put(loaded)  # once, not once a seed
+        refs = [run.remote(mission, s, runs_dir) for s in seeds]
+        done = 0
+        try:
+            for ref in refs:
+                try:
+                    summary = ray.get(ref)
+                except RayError as e:  # a run's own errors are in its summary: this is Ray's
+                    raise WorkerDied(f"{type(e).__name__}: {e}") from e
+                done += 1
+                yield summary
+        finally:
+            for ref in refs[done:]:  # closed early (Ctrl-C, a worker died): the rest
+                ray.cancel(ref)
+    finally:
+        if started:
+            ray.shutdown()
 
 
 def sweep(
@@ -113,9 +193,11 @@ def sweep(
     overrides: Sequence[str] = (),
     workers: int = 1,
     runs_dir: Path | None = None,
+    backend: str = "process",
+    address: str | None = None,
 ) -> list[dict[str, Any]]:
     """Summaries of one run per seed, in seed order (:func:`iter_sweep`, all of them)."""
-    return list(iter_sweep(path, seeds, overrides, workers, runs_dir))
+    return list(iter_sweep(path, seeds, overrides, workers, runs_dir, backend, address))
 
 
 def task_mean(summary: dict[str, Any], task: str, ref: str) -> float | None:

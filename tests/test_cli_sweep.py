@@ -411,3 +411,33 @@ def test_a_sweep_keeps_no_runs_unless_asked(write_mission: Any, tmp_path: Path) 
     assert sorted(p.name for p in out.iterdir()) == ["report.json", "summaries.jsonl"]
     code, shown = invoke("plot", out)
     assert code == 2 and "`sweep --keep-runs` keeps each run" in shown
+
+
+def test_a_sweep_on_ray_runs_what_the_pool_runs(write_mission: Any, tmp_path: Path) -> None:
+    path = write_mission(SHORT)
+    out = tmp_path / "sweep"
+    args = ("sweep", path, "--seeds", "0-1", "--workers", "2", "--backend", "ray")
+    code, output = invoke(*args, "--out", out, "--quiet")
+    assert code == 0, output
+    runs = lines(out / "summaries.jsonl")
+    assert [without_wall_times(r) for r in runs] == [
+        without_wall_times(run_seed(str(path), s)) for s in (0, 1)
+    ]
+
+
+def test_a_ray_address_needs_the_ray_backend(write_mission: Any) -> None:
+    code, output = invoke("sweep", write_mission(SHORT), "--address", "auto")
+    assert code == 2 and "--address: a Ray cluster's address, for --backend ray" in output
+
+
+def test_the_ray_backend_without_ray_says_how_to_get_it(
+    write_mission: Any, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    import importlib.util
+
+    find_spec = importlib.util.find_spec
+    monkeypatch.setattr(
+        importlib.util, "find_spec", lambda name, *a: None if name == "ray" else find_spec(name, *a)
+    )
+    code, output = invoke("sweep", write_mission(SHORT), "--backend", "ray")
+    assert code == 2 and "pip install 'missionkit[ray]'" in output

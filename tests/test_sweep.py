@@ -55,6 +55,24 @@ def test_pool_gives_the_summaries_of_one_process(write_mission: Any) -> None:
     assert task_mean(alone[0], "no_such_task", "target_following.yaw") is None
 
 
+def test_ray_gives_the_summaries_of_the_pool(write_mission: Any, tmp_path: Any) -> None:
+    """A local Ray instance runs the same runs (its workers get the loaded mission, not
+    its file), and keeps their run directories as the pool does."""
+    path = str(write_mission(TASKS))
+    pooled = sweep(path, [3, 1, 2], workers=2)
+    on_ray = sweep(path, [3, 1, 2], workers=2, runs_dir=tmp_path / "runs", backend="ray")
+    assert [_comparable(s) for s in on_ray] == [_comparable(s) for s in pooled]
+    assert sorted(p.name for p in (tmp_path / "runs").iterdir()) == ["seed-1", "seed-2", "seed-3"]
+    import ray
+
+    assert not ray.is_initialized()  # the instance it started is shut down
+
+
+def test_an_unknown_backend_is_refused(write_mission: Any) -> None:
+    with pytest.raises(ValueError, match="backend 'dask': one of process, ray"):
+        sweep(str(write_mission(TASKS)), [0], backend="dask")
+
+
 def test_bad_override_fails_before_any_run(write_mission: Any) -> None:
     path = str(write_mission(TASKS))
     with pytest.raises(MissionInvalid) as caught:
