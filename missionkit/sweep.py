@@ -11,9 +11,11 @@ table, ``benchmarks/reproduce.py``'s markdown).
 from __future__ import annotations
 
 import collections
+import contextlib
 import math
 import signal
 import statistics
+import threading
 from collections.abc import Iterable, Iterator, Sequence
 from concurrent.futures import ProcessPoolExecutor
 from concurrent.futures.process import BrokenProcessPool
@@ -159,13 +161,14 @@ def _on_ray(
 
     started = not ray.is_initialized()
     if started:
-        ray.init(
-            address=address,
-            num_cpus=None if address is not None else workers,
-            include_dashboard=False,
-            log_to_driver=False,
-            logging_level=logging.WARNING,
-        )
+        with _signals_kept():
+            ray.init(
+                address=address,
+                num_cpus=None if address is not None else workers,
+                include_dashboard=False,
+                log_to_driver=False,
+                logging_level=logging.WARNING,
+            )
     try:
         run = ray.remote(_summary)
         mission = ray.put(loaded)  # once, not once a seed
@@ -180,11 +183,34 @@ def _on_ray(
                 done += 1
                 yield summary
         finally:
-            for ref in refs[done:]:  # closed early (Ctrl-C, a worker died): the rest
+            # Closed early (Ctrl-C, a worker died): a cluster's workers are told to drop the
+            # rest; a local Ray goes down whole below (cancelling first races in Ray 2.61's
+            # task manager, which then aborts the process: "Tried to complete task that was
+            # not pending").
+            for ref in refs[done:] if not started else ():
                 ray.cancel(ref)
     finally:
         if started:
             ray.shutdown()
+
+
+@contextlib.contextmanager
+def _signals_kept() -> Iterator[None]:
+    """Around ``ray.init``: SIGINT ignored inside, so that the local Ray's processes inherit
+    that (a terminal's Ctrl-C goes to the whole process group: it should stop the sweep,
+    not Ray under it), and the caller's SIGINT and SIGTERM handlers back after (Ray sets a
+    SIGTERM handler of its own that exits at once). Only the main thread can set them."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM)}
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        yield
+    finally:
+        for s, handler in previous.items():
+            if handler is not None:  # None: not a handler Python set, nor can set back
+                signal.signal(s, handler)
 
 
 def sweep(

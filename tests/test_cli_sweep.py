@@ -441,3 +441,44 @@ def test_the_ray_backend_without_ray_says_how_to_get_it(
     )
     code, output = invoke("sweep", write_mission(SHORT), "--backend", "ray")
     assert code == 2 and "pip install 'missionkit[ray]'" in output
+
+
+@pytest.mark.parametrize("to_group", [True, False], ids=["SIGINT-to-group", "SIGTERM"])
+def test_a_signal_stops_a_ray_sweep_and_its_ray(
+    write_mission: Any, tmp_path: Path, to_group: bool
+) -> None:
+    """A terminal's Ctrl-C reaches the whole process group, the local Ray's processes too;
+    Ray sets a SIGTERM handler of its own: either way the sweep ends as interrupted, with
+    the report of the runs done, and leaves no process of Ray's behind."""
+    out = tmp_path / "s"
+    args = [sys.executable, "-m", "missionkit", "sweep", str(write_mission(SHORT))]
+    args += ["--seeds", "0-399", "--workers", "2", "--out", str(out), "--backend", "ray"]
+    proc = subprocess.Popen(
+        [*args, "--quiet", "--format", "json"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        start_new_session=True,
+    )
+    try:
+        deadline = time.monotonic() + 120
+        while not ((out / "summaries.jsonl").exists() and lines(out / "summaries.jsonl")):
+            assert proc.poll() is None and time.monotonic() < deadline, proc.communicate()
+            time.sleep(0.05)
+        if to_group:
+            os.killpg(proc.pid, signal.SIGINT)  # as a terminal sends it
+        else:
+            proc.send_signal(signal.SIGTERM)
+        stdout, stderr = proc.communicate(timeout=60)
+        deadline = time.monotonic() + 30
+        while session_processes(proc.pid) and time.monotonic() < deadline:
+            time.sleep(0.2)  # Ray's own processes take a moment to go
+        assert session_processes(proc.pid) == []
+    finally:
+        for pid in session_processes(proc.pid):
+            os.kill(pid, signal.SIGKILL)
+    assert proc.returncode == 130, stderr.decode()[-2000:]
+    assert b"Traceback" not in stderr
+    doc = json.loads(stdout)
+    assert doc["stopped"] == "interrupted" and doc["seeds"] == [
+        r["seed"] for r in lines(out / "summaries.jsonl")
+    ]
