@@ -172,7 +172,8 @@ def _on_ray(
     try:
         run = ray.remote(_summary)
         mission = ray.put(loaded)  # once, not once a seed
-        refs = [run.remote(mission, s, runs_dir) for s in seeds]
+        where = None if runs_dir is None else runs_dir.resolve()  # Ray's workers have their own cwd
+        refs = [run.remote(mission, s, where) for s in seeds]
         done = 0
         try:
             for ref in refs:
@@ -183,10 +184,10 @@ def _on_ray(
                 done += 1
                 yield summary
         finally:
-            # Closed early (Ctrl-C, a worker died): a cluster's workers are told to drop the
-            # rest; a local Ray goes down whole below (cancelling first races in Ray 2.61's
-            # task manager, which then aborts the process: "Tried to complete task that was
-            # not pending").
+            # Closed early (Ctrl-C, a worker died): the shutdown below ends the rest (a
+            # local Ray goes down, a cluster drops the tasks of a driver gone); cancelling
+            # first races in Ray 2.61's task manager, which then aborts the process ("Tried
+            # to complete task that was not pending"). A Ray the caller started is told.
             for ref in refs[done:] if not started else ():
                 ray.cancel(ref)
     finally:
