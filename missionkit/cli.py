@@ -538,6 +538,7 @@ def sweep(
         interrupt.disarm()  # the runs are over: another signal does not cut their report short
         interrupted = stopped == INTERRUPTED
         doc = {"mission": loaded.mission.name, "file": file, "overrides": overrides or []}
+        doc["backend"] = backend.value
         doc |= {"seeds": [r["seed"] for r in runs], "focus": focus, "interrupted": interrupted}
         doc["stopped"] = stopped
         doc |= {"report": dict(report(runs, focus)), "failed": failed(runs)}

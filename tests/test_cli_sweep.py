@@ -423,6 +423,7 @@ def test_a_sweep_on_ray_runs_what_the_pool_runs(write_mission: Any, tmp_path: Pa
     assert [without_wall_times(r) for r in runs] == [
         without_wall_times(run_seed(str(path), s)) for s in (0, 1)
     ]
+    assert json.loads((out / "report.json").read_text())["backend"] == "ray"
 
 
 def test_a_ray_address_needs_the_ray_backend(write_mission: Any) -> None:
