@@ -515,7 +515,7 @@ def sweep(
         print_plain("--address: a Ray cluster's address, for --backend ray", err)
         raise typer.Exit(EXIT_INVALID)
     if backend is Backend.ray and importlib.util.find_spec("ray") is None:
-        print_plain("--backend ray needs Ray: pip install 'missionkit[ray]'", err)
+        print_plain("--backend ray: it needs Ray: pip install 'missionkit[ray]'", err)
         raise typer.Exit(EXIT_INVALID)
     loaded = _load_or_exit(file, overrides)
     for d in () if quiet else loaded.warnings:  # it runs all the same
@@ -527,14 +527,22 @@ def sweep(
             f"--focus: the mission has no task '{focus}' (its tasks: {', '.join(tasks)})", err
         )
         raise typer.Exit(EXIT_INVALID)
-    from missionkit.sweep import failed, poor, report, unmet
+    from missionkit.sweep import BackendUnavailable, failed, poor, report, unmet
 
-    target, _ = _claim_out(out_dir, f"{loaded.mission.name}-sweep", "sweep")
+    target, top = _claim_out(out_dir, f"{loaded.mission.name}-sweep", "sweep")
     interrupt = _Interrupt()
     with _on_signals(interrupt):
         runs_dir = target / "runs" if keep_runs else None
         where = _Where(workers, runs_dir, backend.value, address)
-        runs, stopped = _sweep_into(target, file, seeds, overrides or [], where, quiet, interrupt)
+        try:
+            runs, stopped = _sweep_into(
+                target, file, seeds, overrides or [], where, quiet, interrupt
+            )
+        except BackendUnavailable as e:  # before any run: nothing to keep
+            (target / "summaries.jsonl").unlink(missing_ok=True)
+            _unclaim(target, top)
+            print_plain(f"--backend {backend.value}: {e}", err)
+            raise typer.Exit(EXIT_INVALID) from None
         interrupt.disarm()  # the runs are over: another signal does not cut their report short
         interrupted = stopped == INTERRUPTED
         doc = {"mission": loaded.mission.name, "file": file, "overrides": overrides or []}

@@ -40,8 +40,9 @@ class WorkerDied(RuntimeError):
     """A worker process died mid-run (out of memory, kill -9): the sweep is cut short."""
 
 
-class BackendMissing(RuntimeError):
-    """The backend asked for is not installed (Ray is an optional dependency)."""
+class BackendUnavailable(RuntimeError):
+    """The backend asked for cannot run the sweep: Ray not installed (it is an optional
+    dependency), or no Ray cluster at the address given."""
 
 
 #: The papers' bar for a learned DOF (000 §IV: X in 350 iterations, yaw in 200) and for
@@ -112,8 +113,8 @@ def iter_sweep(
 
     The mission is loaded here first, so that an invalid one (or override) raises
     :class:`~missionkit.mission.errors.MissionInvalid` before any run starts.
-    :class:`WorkerDied` when a worker dies; :class:`BackendMissing` when Ray is asked for
-    and not installed.
+    :class:`WorkerDied` when a worker dies; :class:`BackendUnavailable` when Ray is asked
+    for and not installed, or no cluster answers at ``address``.
     """
     if backend not in BACKENDS:
         raise ValueError(f"backend '{backend}': one of {', '.join(BACKENDS)}")
@@ -156,19 +157,23 @@ def _on_ray(
         import ray
         from ray.exceptions import RayError
     except ImportError as e:
-        raise BackendMissing("the ray backend needs Ray: pip install 'missionkit[ray]'") from e
+        raise BackendUnavailable("it needs Ray: pip install 'missionkit[ray]'") from e
     import logging
 
     started = not ray.is_initialized()
     if started:
+        _check_reachable(address)
         with _signals_kept():
-            ray.init(
-                address=address,
-                num_cpus=None if address is not None else workers,
-                include_dashboard=False,
-                log_to_driver=False,
-                logging_level=logging.WARNING,
-            )
+            try:
+                ray.init(
+                    address=address,
+                    num_cpus=None if address is not None else workers,
+                    include_dashboard=False,
+                    log_to_driver=False,
+                    logging_level=logging.WARNING,
+                )
+            except ConnectionError as e:  # "auto" with no cluster on this machine
+                raise BackendUnavailable(str(e)) from e
     try:
         run = ray.remote(_summary)
         mission = ray.put(loaded)  # once, not once a seed
@@ -193,6 +198,22 @@ def _on_ray(
     finally:
         if started:
             ray.shutdown()
+
+
+def _check_reachable(address: str | None, timeout: float = 5.0) -> None:
+    """BackendUnavailable unless a cluster's ``host:port`` takes a connection: Ray itself
+    retries a wrong address forever (``None``, ``auto`` and ``ray://`` are left to it)."""
+    if address is None or address == "auto" or "://" in address:
+        return
+    host, _, port = address.rpartition(":")
+    if not host or not port.isdigit():
+        raise BackendUnavailable(f"'{address}' is not a cluster's HOST:PORT (or auto)")
+    import socket
+
+    try:
+        socket.create_connection((host, int(port)), timeout=timeout).close()
+    except OSError as e:
+        raise BackendUnavailable(f"no Ray cluster answers at {address} ({e})") from e
 
 
 @contextlib.contextmanager

@@ -426,6 +426,25 @@ def test_a_sweep_on_ray_runs_what_the_pool_runs(write_mission: Any, tmp_path: Pa
     assert json.loads((out / "report.json").read_text())["backend"] == "ray"
 
 
+@pytest.mark.parametrize(
+    ("address", "message"),
+    [
+        ("127.0.0.1:9", "no Ray cluster answers at 127.0.0.1:9"),  # discard's port: refused
+        ("nonsense", "'nonsense' is not a cluster's HOST:PORT (or auto)"),
+    ],
+)
+def test_a_ray_cluster_that_is_not_there_is_said_at_once(
+    write_mission: Any, tmp_path: Path, address: str, message: str
+) -> None:
+    """Ray itself would retry a wrong address for ever: the sweep says so and keeps no
+    directory of a sweep that never ran."""
+    out = tmp_path / "nest" / "s"
+    args = ("sweep", write_mission(SHORT), "--backend", "ray", "--address", address)
+    code, output = invoke(*args, "--out", out, "--quiet")
+    assert code == 2 and f"--backend ray: {message}" in output
+    assert not (tmp_path / "nest").exists()
+
+
 def test_a_ray_address_needs_the_ray_backend(write_mission: Any) -> None:
     code, output = invoke("sweep", write_mission(SHORT), "--address", "auto")
     assert code == 2 and "--address: a Ray cluster's address, for --backend ray" in output
