@@ -108,7 +108,8 @@ def _mission(path: str, dof: str, full_budget: bool = False, frozen: bool = Fals
     the tasks after it (greedy from its weights)."""
     loaded = load_mission(path)
     tasks = loaded.mission.tasks
-    index = next(i for i, t in enumerate(tasks) if dof in t.learn)
+    index = loaded.mission.learning_task(dof)
+    assert index is not None  # main() checks the DOF first
     overrides = []
     if full_budget:
         timeout = tasks[index].timeout
@@ -128,7 +129,10 @@ def _mission(path: str, dof: str, full_budget: bool = False, frozen: bool = Fals
 def _tasks(loaded: LoadedMission, dof: str) -> tuple[str, str, int]:
     """(the DOF's learning task, the focus task, the learning task's budget in steps)."""
     mission = loaded.mission
-    task = next(t for t in mission.tasks if dof in t.learn)
+    index = mission.learning_task(dof)
+    if index is None:
+        raise SystemExit(f"no task of {mission.name} learns {dof}")
+    task = mission.tasks[index]
     if task.timeout is not None:
         budget = task.timeout
     else:  # --full-budget: the duration it runs
@@ -158,16 +162,25 @@ def _measures(summary: dict[str, Any], dof: str, learning: str, focus: str) -> d
 
 def _sonql(loaded: LoadedMission, dof: str, seed: int, max_sim: float | None) -> dict[str, Any]:
     from missionkit.envs import episode_mission
-    from missionkit.runner import RunOptions, run_mission
+    from missionkit.runner import MissionRun, RunOptions
 
     learning, focus, _ = _tasks(loaded, dof)
     options = RunOptions(seed=seed, max_sim_time=max_sim)
-    summary = run_mission(episode_mission(loaded, dof, focus), options).summary
-    out = _measures(summary, dof, learning, focus)
-    # the cost of the episode through the learning task, as the agents' is timed
+    run = MissionRun(episode_mission(loaded, dof, focus), options)
+    wall: float | None = None
+
+    def clock(run: MissionRun) -> None:
+        """The wall time through the learning task, as the agents' is timed: at the first
+        step of a task after it."""
+        nonlocal wall
+        past = run.task is not None and run.task.name != learning
+        if wall is None and past and any(t.name == learning for t in run.tasks_run):
+            wall = time.perf_counter() - start
+
     start = time.perf_counter()
-    run_mission(episode_mission(loaded, dof), options)
-    out["learning_wall_s"] = time.perf_counter() - start
+    summary = run.run(clock).summary
+    out = _measures(summary, dof, learning, focus)
+    out["learning_wall_s"] = time.perf_counter() - start if wall is None else wall
     return out
 
 

@@ -9,15 +9,14 @@ needs it, so ``validate`` and ``schema`` stay quick.
 from __future__ import annotations
 
 import contextlib
-import importlib.util
 import io
 import json
 import shlex
 import sys
-from collections.abc import Callable, Collection, Iterator
+from collections.abc import Callable, Collection, Generator, Iterator
 from enum import StrEnum
 from pathlib import Path
-from typing import TYPE_CHECKING, Annotated, Any, NamedTuple
+from typing import TYPE_CHECKING, Annotated, Any
 
 import typer
 from rich.console import Console
@@ -514,9 +513,6 @@ def sweep(
     if address is not None and backend is not Backend.ray:
         print_plain("--address: a Ray cluster's address, for --backend ray", err)
         raise typer.Exit(EXIT_INVALID)
-    if backend is Backend.ray and importlib.util.find_spec("ray") is None:
-        print_plain("--backend ray: it needs Ray: pip install 'missionkit[ray]'", err)
-        raise typer.Exit(EXIT_INVALID)
     loaded = _load_or_exit(file, overrides)
     for d in () if quiet else loaded.warnings:  # it runs all the same
         print_plain(d.format(), err)
@@ -527,18 +523,19 @@ def sweep(
             f"--focus: the mission has no task '{focus}' (its tasks: {', '.join(tasks)})", err
         )
         raise typer.Exit(EXIT_INVALID)
-    from missionkit.sweep import BackendUnavailable, failed, poor, report, unmet
+    import os
+
+    from missionkit.sweep import BackendUnavailable, failed, iter_sweep, poor, report, unmet
 
     target, top = _claim_out(out_dir, f"{loaded.mission.name}-sweep", "sweep")
     interrupt = _Interrupt()
     with _on_signals(interrupt):
         runs_dir = target / "runs" if keep_runs else None
-        where = _Where(workers, runs_dir, backend.value, address)
+        pool = workers or os.cpu_count() or 1
+        summaries = iter_sweep(file, seeds, overrides or [], pool, runs_dir, backend.value, address)
         try:
-            runs, stopped = _sweep_into(
-                target, file, seeds, overrides or [], where, quiet, interrupt
-            )
-        except BackendUnavailable as e:  # before any run: nothing to keep
+            runs, stopped = _sweep_into(target, summaries, len(seeds), quiet, interrupt)
+        except BackendUnavailable as e:  # before any run (Ray missing, no cluster): none kept
             (target / "summaries.jsonl").unlink(missing_ok=True)
             _unclaim(target, top)
             print_plain(f"--backend {backend.value}: {e}", err)
@@ -562,40 +559,26 @@ def sweep(
     raise typer.Exit(0 if ok and not (strict and any(map(unmet, runs))) else 1)
 
 
-class _Where(NamedTuple):
-    """Where a sweep's runs go: how many workers (None: one per CPU), on which backend
-    (Ray's cluster ``address``, if any), and where they keep their run directories."""
-
-    workers: int | None
-    runs_dir: Path | None
-    backend: str = "process"
-    address: str | None = None
-
-
 def _sweep_into(
     target: Path,
-    file: str,
-    seeds: list[int],
-    overrides: list[str],
-    where: _Where,
+    summaries_of_runs: Generator[dict[str, Any], None, None],
+    n_seeds: int,
     quiet: bool,
     interrupt: _Interrupt,
 ) -> tuple[list[dict[str, Any]], str | None]:
-    """The summaries of the sweep's runs, each appended to ``summaries.jsonl`` as it comes,
-    and what stopped it before its last seed: None, :data:`INTERRUPTED` (a signal, taken by
-    ``interrupt``, the handler of SIGINT and SIGTERM) or a worker process that died."""
-    import os
-
-    from missionkit.sweep import WorkerDied, iter_sweep
+    """The sweep's summaries (``iter_sweep``'s, started by the first), each appended to
+    ``summaries.jsonl`` as it comes, and what stopped it before its last seed: None,
+    :data:`INTERRUPTED` (a signal, taken by ``interrupt``, the handler of SIGINT and
+    SIGTERM) or a worker process that died."""
+    from missionkit.sweep import WorkerDied
 
     runs: list[dict[str, Any]] = []
     progress = contextlib.nullcontext() if quiet else out.status("")
     summaries = (target / "summaries.jsonl").open("w", encoding="utf-8")
-    with summaries, progress as status:
+    # closed on the way out, whatever ends it: the runs not started are cancelled at once
+    with summaries, progress as status, contextlib.closing(summaries_of_runs):
         try:
-            pool = where.workers or os.cpu_count() or 1
-            runs_dir, backend, address = where.runs_dir, where.backend, where.address
-            for summary in iter_sweep(file, seeds, overrides, pool, runs_dir, backend, address):
+            for summary in summaries_of_runs:
                 # the report and the file count the same runs: a signal waits till both have it
                 with interrupt.held():
                     runs.append(summary)
@@ -603,11 +586,11 @@ def _sweep_into(
                     summaries.flush()  # a run done is a run kept, whatever comes next
                 if status is not None:
                     bad = sum(r["outcome"] != "success" for r in runs)
-                    status.update(f"{len(runs)}/{len(seeds)} seeds run, {bad} did not succeed")
+                    status.update(f"{len(runs)}/{n_seeds} seeds run, {bad} did not succeed")
         except KeyboardInterrupt:
             return runs, INTERRUPTED
         except WorkerDied:  # a worker killed (out of memory, kill -9): cut short
-            done = f"{len(runs)} of {len(seeds)} runs: {WORKER_DIED} (out of memory?)"
+            done = f"{len(runs)} of {n_seeds} runs: {WORKER_DIED} (out of memory?)"
             print_plain(f"the sweep stopped after {done}", err)
             return runs, WORKER_DIED
     return runs, None

@@ -48,6 +48,7 @@ except ImportError as e:  # an optional dependency: say which extra brings it
         "missionkit.envs needs gymnasium: pip install 'missionkit[rl]' (or gymnasium)"
     ) from e
 
+from missionkit.mission.base import did_you_mean
 from missionkit.mission.loader import LoadedMission, load_mission
 from missionkit.mission.models import SonqlBehavior, SonqlDof
 from missionkit.runner import MissionRun, RunOptions
@@ -78,11 +79,14 @@ def episode_mission(loaded: LoadedMission, ref: str, through: str | None = None)
     that SONQL never takes the agent's place again. ValueError when ``ref`` is not learned
     by a task, or ``through`` is no task of the mission at or after that one."""
     mission = loaded.mission
-    if ref not in mission.learned_dofs():
-        learned = ", ".join(mission.learned_dofs()) or "none"
-        raise ValueError(f"'{ref}' is not a learned DOF of '{mission.name}' (learned: {learned})")
+    refs = mission.learned_dofs()
+    if ref not in refs:
+        raise ValueError(
+            f"'{ref}' is not a learned DOF of '{mission.name}' "
+            f"(learned: {', '.join(refs) or 'none'}){did_you_mean(ref, refs)}"
+        )
     names = [t.name for t in mission.tasks]
-    first = next((i for i, t in enumerate(mission.tasks) if ref in t.learn), None)
+    first = mission.learning_task(ref)
     if first is None:
         raise ValueError(f"no task of '{mission.name}' learns '{ref}' (a task's 'learn')")
     last = first if through is None else names.index(through) if through in names else -1

@@ -46,6 +46,8 @@ from missionkit.sim.world import TankGeometry
 from missionkit.telemetry import Layout, RunDirectory
 
 EXIT_CODES = {"success": 0, "failure": 1, "aborted": 1, "interrupted": 130}
+#: Why a run that :meth:`MissionRun.request_stop` ended stopped, unless it says.
+BY_A_SIGNAL = "interrupted by a signal"
 
 
 @dataclass
@@ -190,7 +192,7 @@ class MissionRun:
         self.last_wall = math.inf
         self.target_seen = False
         self.stop_requested = threading.Event()
-        self._stop_reason = "interrupted by a signal"
+        self._stop_reason = BY_A_SIGNAL
         self.wall_start = 0.0
         self.task: ActiveTask | None = None
         self.tasks_run: list[ActiveTask] = []  # every task started, the current one last
@@ -500,7 +502,7 @@ class MissionRun:
         """The least true hull-to-wall distance so far (the tasks keep their own)."""
         return min((task.min_wall for task in self.tasks_run), default=math.inf)
 
-    def request_stop(self, reason: str = "interrupted by a signal") -> None:
+    def request_stop(self, reason: str = BY_A_SIGNAL) -> None:
         """Ask the run to end after the current step, its task ``interrupted`` for
         ``reason`` (signal handlers call this; so does a gymnasium environment closed)."""
         self._stop_reason = reason

@@ -16,7 +16,7 @@ import math
 import signal
 import statistics
 import threading
-from collections.abc import Iterable, Iterator, Sequence
+from collections.abc import Generator, Iterable, Iterator, Sequence
 from concurrent.futures import ProcessPoolExecutor
 from concurrent.futures.process import BrokenProcessPool
 from pathlib import Path
@@ -103,7 +103,7 @@ def iter_sweep(
     runs_dir: Path | None = None,
     backend: str = "process",
     address: str | None = None,
-) -> Iterator[dict[str, Any]]:
+) -> Generator[dict[str, Any], None, None]:
     """Summaries of one run per seed, in seed order, each as soon as it and those before
     it are done; ``workers > 1`` uses processes. Closing the iterator (or Ctrl-C in the
     parent) cancels the runs not started. With ``runs_dir``, each run keeps its run

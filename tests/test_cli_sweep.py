@@ -453,12 +453,7 @@ def test_a_ray_address_needs_the_ray_backend(write_mission: Any) -> None:
 def test_the_ray_backend_without_ray_says_how_to_get_it(
     write_mission: Any, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    import importlib.util
-
-    find_spec = importlib.util.find_spec
-    monkeypatch.setattr(
-        importlib.util, "find_spec", lambda name, *a: None if name == "ray" else find_spec(name, *a)
-    )
+    monkeypatch.setitem(sys.modules, "ray", None)  # `import ray` raises ImportError
     code, output = invoke("sweep", write_mission(SHORT), "--backend", "ray")
     assert code == 2 and "pip install 'missionkit[ray]'" in output
 

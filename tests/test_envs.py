@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 from conftest import MissionWriter
 from gymnasium.utils.env_checker import check_env
+from test_runner import without_wall_times
 
 from missionkit.envs import DofEnv, episode_mission
 from missionkit.learning.sonql import SONQL
@@ -48,10 +49,6 @@ TASKS: list[dict[str, Any]] = [
 @pytest.fixture
 def mission(write_mission: MissionWriter) -> Path:
     return write_mission(TASKS)
-
-
-def _summary_without_walls(summary: dict[str, Any]) -> dict[str, Any]:
-    return {k: v for k, v in summary.items() if k not in ("wall_time_s", "real_time_factor")}
 
 
 def _play(env: DofEnv, actions: list[int] | None = None, seed: int | None = None) -> list[Any]:
@@ -159,7 +156,7 @@ def test_an_agent_replaying_sonqls_actions_makes_sonqls_run(mission: Path) -> No
     episode = _play(env, indices, seed=4)
     assert len(episode) == len(taken) + 1  # asked exactly when SONQL was
     agent = episode[-1][3]["summary"]
-    assert _summary_without_walls(agent) == _summary_without_walls(sonql)
+    assert without_wall_times(agent) == without_wall_times(sonql)
 
 
 def test_rewards_are_the_dofs_and_executed_actions_reported(mission: Path, tmp_path: Path) -> None:

@@ -748,6 +748,11 @@ class Mission(StrictModel):
         focus): the last that says what it should show (``expect``), else the last."""
         return next((t.name for t in reversed(self.tasks) if t.expect), self.tasks[-1].name)
 
+    def learning_task(self, ref: str) -> int | None:
+        """The index of the first task that learns the DOF ``ref`` (``behavior.dof``), None
+        when no task does."""
+        return next((i for i, t in enumerate(self.tasks) if ref in t.learn), None)
+
     def learned_dofs(self) -> list[str]:
         """``behavior.dof`` of every DOF a sonql behavior learns, in the file's order (a
         plug-in's fields, whatever their names, declare none)."""
