@@ -16,7 +16,7 @@ import sys
 from collections.abc import Callable, Collection, Generator, Iterator
 from enum import StrEnum
 from pathlib import Path
-from typing import TYPE_CHECKING, Annotated, Any
+from typing import TYPE_CHECKING, Annotated, Any, NamedTuple
 
 import typer
 from rich.console import Console
@@ -258,10 +258,11 @@ class TreeFormat(StrEnum):
 
 
 def _load_or_exit(
-    file: str, overrides: list[str] | None = None, trained: Collection[str] = ()
+    file: str, overrides: list[str] | None = None, trained: Collection[str] = (), context: str = ""
 ) -> Any:
     """The validated mission, or its diagnostics on stderr and exit 2 (never a traceback):
-    the output of the command that wanted it (a tree's dot file) stays clean."""
+    the output of the command that wanted it (a tree's dot file) stays clean. ``context``
+    follows the count of problems (which variant of a sweep had them)."""
     from missionkit.mission.loader import load_mission
 
     plugins = _plugin_specs()
@@ -270,7 +271,8 @@ def _load_or_exit(
     except MissionInvalid as e:
         for d in e.diagnostics:
             print_plain(d.format(), err)
-        err.print(f"[red]✗[/red] {escape(file)}: {_count(len(e.diagnostics), 'problem')}")
+        problems = _count(len(e.diagnostics), "problem")
+        err.print(f"[red]✗[/red] {escape(file)}: {problems}{escape(context)}")
     except OSError as e:
         print_plain(f"{file}:1:1: cannot read: {_why(e)}", err)
     raise typer.Exit(EXIT_INVALID)
@@ -501,21 +503,38 @@ def sweep(
             "part of).",
         ),
     ] = None,
+    vary: Annotated[
+        list[str] | None,
+        typer.Option(
+            "--vary",
+            metavar="PATH=V1,V2",
+            help="Also sweep these values of a field, each a variant run on the same seeds "
+            "(repeatable: every combination), e.g. tasks.1.timeout=300,1200; the first "
+            "values are the baseline the others are compared with. Each variant's sweep is "
+            "DIR/variant-N.",
+        ),
+    ] = None,
 ) -> None:
-    """Run a mission once per seed on a process pool (or Ray) and report across the seeds
-    (exit 0 when every run succeeds, 1 when one did not, a worker died or, with `--strict`,
-    a run missed a bar, 2 invalid input, 130 interrupted)."""
+    """Run a mission once per seed on a process pool (or Ray) and report across the seeds;
+    with `--vary`, once per seed and variant, the variants side by side (exit 0 when every
+    run succeeds, 1 when one did not, a worker died or, with `--strict`, a run missed a bar,
+    2 invalid input, 130 interrupted)."""
     try:
         seeds = parse_seeds(seeds_text)
+        axes = [parse_vary(text) for text in vary or ()]
     except ValueError as e:
-        print_plain(f"--seeds: {e}", err)
+        print_plain(f"{'--seeds' if not vary or 'seed' in str(e) else '--vary'}: {e}", err)
         raise typer.Exit(EXIT_INVALID) from None
     if address is not None and backend is not Backend.ray:
         print_plain("--address: a Ray cluster's address, for --backend ray", err)
         raise typer.Exit(EXIT_INVALID)
-    loaded = _load_or_exit(file, overrides)
+    base = overrides or []
+    loaded = _load_or_exit(file, base)
     for d in () if quiet else loaded.warnings:  # it runs all the same
         print_plain(d.format(), err)
+    variants = [Variant(base, {})] if not axes else grid_variants(base, axes)
+    for v in variants[1:] if not axes else variants:
+        _load_or_exit(file, v.overrides, context=f" (--vary {_label(v.values)})")
     tasks = [t.name for t in loaded.mission.tasks]
     focus = loaded.mission.focus_task() if focus is None else focus
     if focus not in tasks:
@@ -525,73 +544,195 @@ def sweep(
         raise typer.Exit(EXIT_INVALID)
     import os
 
-    from missionkit.sweep import BackendUnavailable, failed, iter_sweep, poor, report, unmet
+    from missionkit.sweep import BackendUnavailable, iter_grid, unmet
 
     target, top = _claim_out(out_dir, f"{loaded.mission.name}-sweep", "sweep")
+    dirs = [target] if not axes else [target / f"variant-{i + 1}" for i in range(len(variants))]
     interrupt = _Interrupt()
     with _on_signals(interrupt):
-        runs_dir = target / "runs" if keep_runs else None
+        for d in dirs:
+            d.mkdir(exist_ok=True)
         pool = workers or os.cpu_count() or 1
-        summaries = iter_sweep(file, seeds, overrides or [], pool, runs_dir, backend.value, address)
+        results = iter_grid(
+            file,
+            seeds,
+            [v.overrides for v in variants],
+            pool,
+            [d / "runs" if keep_runs else None for d in dirs],
+            backend.value,
+            address,
+        )
         try:
-            runs, stopped = _sweep_into(target, summaries, len(seeds), quiet, interrupt)
+            runs, stopped = _sweep_into(dirs, results, len(seeds), quiet, interrupt)
         except BackendUnavailable as e:  # before any run (Ray missing, no cluster): none kept
-            (target / "summaries.jsonl").unlink(missing_ok=True)
-            _unclaim(target, top)
+            for d in dirs:
+                (d / "summaries.jsonl").unlink(missing_ok=True)
+                _unclaim(d, top)
             print_plain(f"--backend {backend.value}: {e}", err)
             raise typer.Exit(EXIT_INVALID) from None
         interrupt.disarm()  # the runs are over: another signal does not cut their report short
-        interrupted = stopped == INTERRUPTED
-        doc = {"mission": loaded.mission.name, "file": file, "overrides": overrides or []}
-        doc["backend"] = backend.value
-        doc |= {"seeds": [r["seed"] for r in runs], "focus": focus, "interrupted": interrupted}
-        doc["stopped"] = stopped
-        doc |= {"report": dict(report(runs, focus)), "failed": failed(runs)}
-        doc["poor"] = poor(runs, focus)
-        (target / "report.json").write_text(json.dumps(doc, indent=1) + "\n", encoding="utf-8")
+        head = {"mission": loaded.mission.name, "file": file}
+        tail = {"backend": backend.value, "focus": focus, "interrupted": stopped == INTERRUPTED}
+        tail["stopped"] = stopped
+        docs = [
+            _sweep_doc(head | {"overrides": v.overrides} | tail, r, focus)
+            for v, r in zip(variants, runs, strict=True)
+        ]
+        for d, doc in zip(dirs, docs, strict=True):
+            _write_report(d, doc)
+        if axes:
+            doc = _grid_doc(head | {"overrides": base} | tail, variants, dirs, docs, runs)
+            _write_report(target, doc)
         if output_format is Format.json:
             print_plain(json.dumps(doc, indent=1))
+        elif axes:
+            _print_grid(doc, target)
         else:
             _print_sweep(doc, target)
-    if interrupted:
+    if stopped == INTERRUPTED:
         raise typer.Exit(130)
-    ok = stopped is None and all(r["outcome"] == "success" for r in runs)
-    raise typer.Exit(0 if ok and not (strict and any(map(unmet, runs))) else 1)
+    every = [r for variant in runs for r in variant]
+    ok = stopped is None and all(r["outcome"] == "success" for r in every)
+    raise typer.Exit(0 if ok and not (strict and any(map(unmet, every))) else 1)
+
+
+class Variant(NamedTuple):
+    """One variant of a sweep (``--vary``): its overrides, the ``--set`` ones then one per
+    field varied, and the values it gives those fields (none: the mission as it is)."""
+
+    overrides: list[str]
+    values: dict[str, str]
+
+
+def grid_variants(base: list[str], axes: list[tuple[str, list[str]]]) -> list[Variant]:
+    """Every combination of the values varied, the first value of each field first (the
+    baseline), the last field's changing fastest."""
+    import itertools
+
+    paths = [path for path, _ in axes]
+    combos = itertools.product(*(values for _, values in axes))
+    chosen = [dict(zip(paths, c, strict=True)) for c in combos]
+    return [Variant([*base, *(f"{p}={v}" for p, v in c.items())], c) for c in chosen]
+
+
+def parse_vary(text: str) -> tuple[str, list[str]]:
+    """'PATH=V1,V2' as (PATH, [V1, V2]) (ValueError if malformed); commas inside brackets,
+    braces or quotes belong to their value, as in a YAML flow value: ``a=[1, 2],[3, 4]``."""
+    path, eq, rest = text.partition("=")
+    if not eq or not path.strip():
+        raise ValueError(f"'{text}' is not PATH=V1,V2 (a field's path, its values)")
+    values, depth, quote, start = [], 0, "", 0
+    for i, c in enumerate(rest):
+        if quote:
+            quote = "" if c == quote else quote
+        elif c in "'\"":
+            quote = c
+        elif c in "[{":
+            depth += 1
+        elif c in "]}":
+            depth -= 1
+        elif c == "," and depth == 0:
+            values.append(rest[start:i])
+            start = i + 1
+    values.append(rest[start:])
+    values = [v.strip() for v in values]
+    if any(not v for v in values):
+        raise ValueError(f"'{text}': an empty value (values are separated by commas)")
+    if len(set(values)) < len(values):
+        raise ValueError(f"'{text}': a value given twice")
+    return path.strip(), values
+
+
+def _sweep_doc(what: dict[str, Any], runs: list[dict[str, Any]], focus: str) -> dict[str, Any]:
+    """A sweep's report.json: ``what`` was swept and how it ended, then the report of its
+    runs: the counts, the runs that did not succeed, the bars missed."""
+    from missionkit.sweep import failed, poor, report
+
+    doc = {k: what[k] for k in ("mission", "file", "overrides", "backend")}
+    doc["seeds"] = [r["seed"] for r in runs]
+    doc |= {k: what[k] for k in ("focus", "interrupted", "stopped")}
+    doc |= {"report": dict(report(runs, focus)), "failed": failed(runs)}
+    doc["poor"] = poor(runs, focus)
+    return doc
+
+
+def _grid_doc(
+    what: dict[str, Any],
+    variants: list[Variant],
+    dirs: list[Path],
+    docs: list[dict[str, Any]],
+    runs: list[list[dict[str, Any]]],
+) -> dict[str, Any]:
+    """A ``--vary`` sweep's own report.json: each variant's report (its sweep directory has
+    the whole of it) and each variant compared with the first, seed for seed."""
+    from missionkit.sweep import brief, compare
+
+    doc = {k: what[k] for k in ("mission", "file", "overrides", "backend")}
+    doc["vary"] = {path: [] for path in variants[0].values}
+    for v in variants:
+        for path, value in v.values.items():
+            if value not in doc["vary"][path]:
+                doc["vary"][path].append(value)
+    doc |= {k: what[k] for k in ("focus", "interrupted", "stopped")}
+    doc["variants"] = [
+        {"dir": d.name, "values": v.values, "overrides": v.overrides, "seeds": len(r)}
+        | {"brief": brief(r, what["focus"]), "failed": vdoc["failed"], "poor": vdoc["poor"]}
+        for v, d, vdoc, r in zip(variants, dirs, docs, runs, strict=True)
+    ]
+    doc["against_first"] = {
+        d.name: [list(row) for row in compare(runs[0], r, what["focus"])] if runs[0] and r else []
+        for d, r in zip(dirs[1:], runs[1:], strict=True)
+    }
+    return doc
+
+
+def _write_report(directory: Path, doc: dict[str, Any]) -> None:
+    (directory / "report.json").write_text(json.dumps(doc, indent=1) + "\n", encoding="utf-8")
 
 
 def _sweep_into(
-    target: Path,
-    summaries_of_runs: Generator[dict[str, Any], None, None],
+    dirs: list[Path],
+    results: Generator[tuple[int, dict[str, Any]], None, None],
     n_seeds: int,
     quiet: bool,
     interrupt: _Interrupt,
-) -> tuple[list[dict[str, Any]], str | None]:
-    """The sweep's summaries (``iter_sweep``'s, started by the first), each appended to
-    ``summaries.jsonl`` as it comes, and what stopped it before its last seed: None,
-    :data:`INTERRUPTED` (a signal, taken by ``interrupt``, the handler of SIGINT and
-    SIGTERM) or a worker process that died."""
+) -> tuple[list[list[dict[str, Any]]], str | None]:
+    """Each variant's summaries (``iter_grid``'s, started by the first), each appended to
+    the ``summaries.jsonl`` of the variant's directory in ``dirs`` as it comes, and what
+    stopped the sweep before its last run: None, :data:`INTERRUPTED` (a signal, taken by
+    ``interrupt``, the handler of SIGINT and SIGTERM) or a worker process that died."""
     from missionkit.sweep import WorkerDied
 
-    runs: list[dict[str, Any]] = []
+    runs: list[list[dict[str, Any]]] = [[] for _ in dirs]
+    total = n_seeds * len(dirs)
+    done = 0
     progress = contextlib.nullcontext() if quiet else out.status("")
-    summaries = (target / "summaries.jsonl").open("w", encoding="utf-8")
-    # closed on the way out, whatever ends it: the runs not started are cancelled at once
-    with summaries, progress as status, contextlib.closing(summaries_of_runs):
+    with contextlib.ExitStack() as stack:
+        files = [
+            stack.enter_context((d / "summaries.jsonl").open("w", encoding="utf-8")) for d in dirs
+        ]
+        status = stack.enter_context(progress)
+        # closed on the way out, whatever ends it: the runs not started are cancelled at once
+        stack.enter_context(contextlib.closing(results))
         try:
-            for summary in summaries_of_runs:
+            for variant, summary in results:
                 # the report and the file count the same runs: a signal waits till both have it
                 with interrupt.held():
-                    runs.append(summary)
-                    summaries.write(json.dumps(summary) + "\n")
-                    summaries.flush()  # a run done is a run kept, whatever comes next
+                    runs[variant].append(summary)
+                    files[variant].write(json.dumps(summary) + "\n")
+                    files[variant].flush()  # a run done is a run kept, whatever comes next
+                done += 1
                 if status is not None:
-                    bad = sum(r["outcome"] != "success" for r in runs)
-                    status.update(f"{len(runs)}/{n_seeds} seeds run, {bad} did not succeed")
+                    bad = sum(r["outcome"] != "success" for v in runs for r in v)
+                    what = "seeds" if len(dirs) == 1 else "runs"
+                    status.update(f"{done}/{total} {what} run, {bad} did not succeed")
         except KeyboardInterrupt:
             return runs, INTERRUPTED
         except WorkerDied:  # a worker killed (out of memory, kill -9): cut short
-            done = f"{len(runs)} of {n_seeds} runs: {WORKER_DIED} (out of memory?)"
-            print_plain(f"the sweep stopped after {done}", err)
+            print_plain(
+                f"the sweep stopped after {done} of {total} runs: {WORKER_DIED} (out of memory?)",
+                err,
+            )
             return runs, WORKER_DIED
     return runs, None
 
@@ -651,23 +792,70 @@ class _Interrupt:
 def _print_sweep(doc: dict[str, Any], target: Path) -> None:
     """A sweep's report table, the runs to look at (with the command that replays each) and
     where its summaries are."""
+    seeds = doc["seeds"]
+    stopped = doc.get("stopped", INTERRUPTED if doc["interrupted"] else None)  # older reports
+    span = f"{len(seeds)} seeds" + (f" ({stopped})" if stopped else "")
+    table = _report_table(f"{doc['mission']}: {span}", ["value"])
+    for measure, value in doc["report"].items():
+        table.add_row(escape(measure), escape(value))
+    out.print(table)
+    _print_to_look_at(doc, doc["file"], doc["focus"])
+    out.print(f"summaries: {escape(str(target / 'summaries.jsonl'))}")
+
+
+def _print_grid(doc: dict[str, Any], target: Path) -> None:
+    """A ``--vary`` sweep's report: the variants' counts side by side, what differs from
+    the first (each difference with its 95% interval, the seeds that fail on one side
+    only), the runs to look at, and where each variant's whole sweep is."""
+    variants = doc["variants"]
+    stopped = f" ({doc['stopped']})" if doc["stopped"] else ""
+    seeds = max(v["seeds"] for v in variants)
+    title = f"{doc['mission']}: {len(variants)} variants, {_count(seeds, 'seed')}{stopped}"
+    table = _report_table(title, [str(i + 1) for i in range(len(variants))])
+    for m in dict.fromkeys(m for v in variants for m in v["brief"]):
+        table.add_row(escape(m), *(escape(v["brief"].get(m, "-")) for v in variants))
+    out.print(table)
+    for i, v in enumerate(variants):
+        out.print(f"{i + 1}: {escape(v['dir'])}, {escape(_label(v['values']))}")
+    first = variants[0]["dir"]
+    for name, rows in doc["against_first"].items():
+        changed = [r for r in rows if r[1] != r[2] or "sign test" in r[4]]
+        out.print(f"[bold]{escape(name)} (B) against {escape(first)} (A)[/bold]:", end="")
+        out.print(" the same counts, failing on the same seeds" if not changed else "")
+        for measure, a, b, change, moved in changed:
+            out.print(f"  {escape(measure)}: {escape(b)} against {escape(a)}, {escape(change)}")
+            out.print(f"    {escape(moved)}")
+    for v in variants:
+        if v["failed"] or v["poor"]:
+            out.print(f"[bold]{escape(v['dir'])}[/bold] ({escape(_label(v['values']))}):")
+            _print_to_look_at(v, doc["file"], doc["focus"])
+    dirs = ",".join(v["dir"] for v in variants)
+    out.print(f"each variant's sweep (show, compare, plot): {escape(str(target))}/{{{dirs}}}")
+
+
+def _label(values: dict[str, str]) -> str:
+    return " ".join(f"{path}={value}" for path, value in values.items())
+
+
+def _report_table(title: str, columns: list[str]) -> Any:
     from rich import box
     from rich.table import Table
 
+    table = Table(title=escape(title), title_justify="left", box=box.SIMPLE_HEAD)
+    table.add_column("measure", no_wrap=len(columns) == 1, overflow="fold")
+    for c in columns:  # a sweep's long values fold; the variants' short cells do not
+        table.add_column(escape(c), overflow="fold", no_wrap=len(columns) > 1)
+    return table
+
+
+def _print_to_look_at(doc: dict[str, Any], file: str, focus: str) -> None:
+    """The runs of a sweep's report (``doc``) that failed or missed a bar, each with the
+    command that replays it (``doc``'s overrides on it)."""
     from missionkit.display import number
     from missionkit.mission.models import mean_reward_measure, task_measure
     from missionkit.sweep import GOOD_MEAN_REWARD
 
-    seeds = doc["seeds"]
-    stopped = doc.get("stopped", INTERRUPTED if doc["interrupted"] else None)  # older reports
-    span = f"{len(seeds)} seeds" + (f" ({stopped})" if stopped else "")
-    table = Table(title=f"{doc['mission']}: {span}", title_justify="left", box=box.SIMPLE_HEAD)
-    table.add_column("measure", no_wrap=True)
-    table.add_column("value", overflow="fold")
-    for measure, value in doc["report"].items():
-        table.add_row(escape(measure), escape(value))
-    out.print(table)
-    head = f"missionkit run {shlex.quote(doc['file'])} --seed "
+    head = f"missionkit run {shlex.quote(file)} --seed "
     sets = "".join(f" --set {shlex.quote(o)}" for o in doc["overrides"])
 
     def replay(seed: object) -> str:
@@ -681,10 +869,9 @@ def _print_sweep(doc: dict[str, Any], target: Path) -> None:
         worst = ", ".join(f"{seed} ({number(v, '.3f')})" for seed, v in low[:8])
         more = ", ..." if len(low) > 8 else ""
         if ":" not in measure:  # a report from before `expect`: keyed by the DOF
-            measure = task_measure(mean_reward_measure(measure, GOOD_MEAN_REWARD), doc["focus"])
+            measure = task_measure(mean_reward_measure(measure, GOOD_MEAN_REWARD), focus)
         out.print(f"not met: {escape(measure)}, in {_count(len(low), 'run')}: seeds {worst}{more}")
         out.print(f"  the worst: {replay(low[0][0])}")
-    out.print(f"summaries: {escape(str(target / 'summaries.jsonl'))}")
 
 
 @app.command()
@@ -725,7 +912,7 @@ def show(
         print_plain(f"{path}: cannot read: {_why(e)}", err)
         raise typer.Exit(EXIT_INVALID) from None
     try:
-        if isinstance(summary, dict) and "report" in summary:
+        if isinstance(summary, dict) and ("report" in summary or "variants" in summary):
             if with_events or with_policy:
                 option = "--events" if with_events else "--policy"
                 kept = path.parent / "runs"
@@ -736,7 +923,10 @@ def show(
                 )
                 print_plain(f"{option}: {path.parent} is a sweep, not a run ({where})", err)
                 raise typer.Exit(EXIT_INVALID)
-            _print_sweep(summary, path.parent)
+            if "variants" in summary:
+                _print_grid(summary, path.parent)
+            else:
+                _print_sweep(summary, path.parent)
         else:
             if with_events:
                 _print_events(path.parent / "events.jsonl")
@@ -834,6 +1024,8 @@ def plot(
     not a run's)."""
     from missionkit.figures import NotARun, RunData, draw_convergence, draw_run, sweep_runs
 
+    for d in run_dirs:
+        _not_a_grid(d, "plot one of them")
     kept = sweep_runs(run_dirs[0]) if len(run_dirs) == 1 else None
     if kept is not None:  # a sweep: its runs, its figures beside its report
         out_dir = out_dir or run_dirs[0] / "figures"
@@ -873,6 +1065,7 @@ def _read_sweep(path: Path) -> tuple[dict[str, Any], list[dict[str, Any]]]:
     from missionkit.telemetry import read_json_lines
 
     directory = path.parent if path.name == "report.json" and path.is_file() else path
+    _not_a_grid(directory, "compare two of them, or read its report with `missionkit show`")
     if directory.exists() and not directory.is_dir():
         print_plain(f"{path}: not a sweep directory, nor its report.json", err)
         raise typer.Exit(EXIT_INVALID)
@@ -898,6 +1091,21 @@ def _read_sweep(path: Path) -> tuple[dict[str, Any], list[dict[str, Any]]]:
         )
         raise typer.Exit(EXIT_INVALID)
     return report, runs
+
+
+def _not_a_grid(directory: Path, instead: str) -> None:
+    """Exit 2 if ``directory`` is a ``--vary`` sweep's, whose runs are in its variants'
+    sweep directories, saying which they are and what to do ``instead``."""
+    try:
+        doc = json.loads((directory / "report.json").read_text(encoding="utf-8"))
+        names = [v["dir"] for v in doc["variants"]]
+    except (OSError, UnicodeDecodeError, ValueError, TypeError, KeyError):
+        return
+    where = ", ".join(str(directory / n) for n in names)
+    print_plain(
+        f"{directory}: a sweep of {len(names)} variants, each a sweep ({where}): {instead}", err
+    )
+    raise typer.Exit(EXIT_INVALID)
 
 
 def _not_found(directory: Path, name: str, kind: str) -> str:

@@ -116,25 +116,61 @@ def iter_sweep(
     :class:`WorkerDied` when a worker dies; :class:`BackendUnavailable` when Ray is asked
     for and not installed, or no cluster answers at ``address``.
     """
+    grid = iter_grid(path, seeds, [overrides], workers, [runs_dir], backend, address)
+    with contextlib.closing(grid):
+        for _, summary in grid:
+            yield summary
+
+
+def iter_grid(
+    path: str,
+    seeds: Iterable[int],
+    variants: Sequence[Sequence[str]],
+    workers: int = 1,
+    runs_dirs: Sequence[Path | None] | None = None,
+    backend: str = "process",
+    address: str | None = None,
+) -> Generator[tuple[int, dict[str, Any]], None, None]:
+    """(variant, summary) of one run per seed of each variant (a list of overrides), as
+    :func:`iter_sweep` runs one: seed by seed, the variants of a seed one after the other,
+    on one pool, so that a sweep cut short has run the variants on the same seeds and they
+    compare seed for seed. ``runs_dirs``: where each variant keeps its run directories.
+    Every variant is loaded before any run starts."""
     if backend not in BACKENDS:
         raise ValueError(f"backend '{backend}': one of {', '.join(BACKENDS)}")
-    seeds = list(seeds)
-    loaded = _load(path, overrides)
+    sets = [tuple(v) for v in variants]
+    dirs = list(runs_dirs) if runs_dirs is not None else [None] * len(sets)
+    if len(dirs) != len(sets):
+        raise ValueError(f"{len(sets)} variants, but {len(dirs)} run directories")
+    loaded = [_load(path, v) for v in sets]
+    jobs = [_Job(v, s, dirs[v]) for s in seeds for v in range(len(sets))]
     if backend == "ray":
-        yield from _on_ray(loaded, seeds, workers, runs_dir, address)
+        results = _on_ray(loaded, jobs, workers, address)
     elif workers <= 1:
-        for s in seeds:
-            yield _summary(loaded, s, runs_dir)
+        results = (_summary(loaded[j.variant], j.seed, j.runs_dir) for j in jobs)
     else:
-        yield from _on_pool(path, seeds, overrides, workers, runs_dir)
+        results = _on_pool(path, sets, jobs, workers)
+    with contextlib.closing(results):
+        for job, summary in zip(jobs, results, strict=False):
+            yield job.variant, summary
+
+
+class _Job(NamedTuple):
+    """One run of a sweep: a variant's index, the seed, where the run directory goes."""
+
+    variant: int
+    seed: int
+    runs_dir: Path | None
 
 
 def _on_pool(
-    path: str, seeds: list[int], overrides: Sequence[str], workers: int, runs_dir: Path | None
-) -> Iterator[dict[str, Any]]:
+    path: str, variants: list[tuple[str, ...]], jobs: list[_Job], workers: int
+) -> Generator[dict[str, Any], None, None]:
     pool = ProcessPoolExecutor(workers, initializer=_ignore_signals)
     try:
-        futures = [pool.submit(run_seed, path, s, tuple(overrides), runs_dir) for s in seeds]
+        futures = [
+            pool.submit(run_seed, path, j.seed, variants[j.variant], j.runs_dir) for j in jobs
+        ]
         for future in futures:
             try:
                 summary = future.result()
@@ -146,12 +182,8 @@ def _on_pool(
 
 
 def _on_ray(
-    loaded: LoadedMission,
-    seeds: list[int],
-    workers: int,
-    runs_dir: Path | None,
-    address: str | None,
-) -> Iterator[dict[str, Any]]:
+    loaded: list[LoadedMission], jobs: list[_Job], workers: int, address: str | None
+) -> Generator[dict[str, Any], None, None]:
     """The runs as Ray tasks, one CPU each; a Ray this call started is shut down after."""
     try:
         import ray
@@ -176,9 +208,12 @@ def _on_ray(
                 raise BackendUnavailable(str(e)) from e
     try:
         run = ray.remote(_summary)
-        mission = ray.put(loaded)  # once, not once a seed
-        where = None if runs_dir is None else runs_dir.resolve()  # Ray's workers have their own cwd
-        refs = [run.remote(mission, s, where) for s in seeds]
+        missions = [ray.put(m) for m in loaded]  # once, not once a seed
+        refs = [
+            # Ray's workers have their own cwd: the run directories' path made absolute
+            run.remote(missions[j.variant], j.seed, j.runs_dir and j.runs_dir.resolve())
+            for j in jobs
+        ]
         done = 0
         try:
             for ref in refs:
@@ -525,6 +560,35 @@ def report(runs: Sequence[dict[str, Any]], focus: str | None = None) -> list[tup
     if rtf:
         rows.append(("real-time factor (learning on)", f"median {statistics.median(rtf):.0f}x"))
     return rows
+
+
+def brief(runs: Sequence[dict[str, Any]], focus: str | None = None) -> dict[str, str]:
+    """:func:`report` in short cells, for variants side by side: each count as ``k/n``
+    (:func:`passes`), each learned DOF's median iterations to converge and median mean
+    reward under each bar, the least wall distance and the median real-time factor."""
+    if not runs:
+        return {"runs": "0"}
+    bars = expected(runs, focus)
+    cells = {m: "{}/{}".format(*_count(p)) for m, p in _passes(runs, bars).items()}
+    for ref in _refs(runs):
+        conv = _converged(runs, ref)
+        median = f"{statistics.median(conv):.0f}" if conv else "-"
+        cells[f"{ref}: median iterations to converge"] = median
+    for bar in bars.values():
+        values = [v for v, _ in bar.seeds.values() if v is not None]
+        if bar.dof is not None and values:
+            cells[f"{bar.dof}: median mean reward in {bar.task}"] = (
+                f"{statistics.median(values):.2f}"
+            )
+    from missionkit.display import fixed
+
+    walls = [w for r in runs if (w := r["safety"]["min_wall_distance_m"]) is not None]
+    if walls:
+        cells["minimum wall distance"] = f"{fixed(min(walls), '.3f')} m"
+    rtf = [r["real_time_factor"] for r in runs if r.get("real_time_factor")]
+    if rtf:
+        cells["real-time factor (learning on)"] = f"{statistics.median(rtf):.0f}x"
+    return cells
 
 
 def _focus_values(runs: Sequence[dict[str, Any]], focus: str | None, key: str) -> list[float]:

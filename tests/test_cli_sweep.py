@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import os
+import shlex
 import signal
 import statistics
 import subprocess
@@ -16,7 +17,7 @@ import pytest
 from test_cli_run import interrupt, invoke, session_processes
 from typer.testing import CliRunner
 
-from missionkit.cli import app, parse_seeds
+from missionkit.cli import app, parse_seeds, parse_vary
 from missionkit.sweep import run_seed, share, task_mean
 
 WALL_FIELDS = ("wall_time_s", "real_time_factor")
@@ -497,3 +498,139 @@ def test_a_signal_stops_a_ray_sweep_and_its_ray(
     assert doc["stopped"] == "interrupted" and doc["seeds"] == [
         r["seed"] for r in lines(out / "summaries.jsonl")
     ]
+
+
+@pytest.mark.parametrize(
+    ("text", "parsed"),
+    [
+        ("tasks.0.timeout=30,60", ("tasks.0.timeout", ["30", "60"])),
+        (" seed = 1 , 2 ", ("seed", ["1", "2"])),
+        ("world.vehicle.position=[-1.5, 0, 0.6],[-1, 0, 0.6]", None),
+        ("a={x: 1, y: 2},{x: 3}", ("a", ["{x: 1, y: 2}", "{x: 3}"])),
+        ("a='1,2',\"3,4\",5", ("a", ["'1,2'", '"3,4"', "5"])),
+    ],
+)
+def test_a_varied_field_is_a_path_and_values(text: str, parsed: Any) -> None:
+    if parsed is None:
+        parsed = ("world.vehicle.position", ["[-1.5, 0, 0.6]", "[-1, 0, 0.6]"])
+    assert parse_vary(text) == parsed
+
+
+@pytest.mark.parametrize("text", ["a", "=1,2", "a=", "a=1,,2", "a=1,", "a=1,1"])
+def test_a_malformed_varied_field_is_refused(text: str) -> None:
+    with pytest.raises(ValueError):
+        parse_vary(text)
+
+
+#: Two fields varied: how learn_yaw ends (its 6.6 s timeout, set for every variant, fails
+#: the convergence: see test_failing_seeds_exit_1...), and how long the hold lasts.
+CONVERGED = "{converged: target_following.yaw}"
+VARY = (
+    *("--set", "tasks.0.timeout=6.6", "--vary", f"tasks.0.until.0={{duration: 3}},{CONVERGED}"),
+    *("--vary", "tasks.1.until.0.duration=1.5,1"),
+)
+
+
+@pytest.mark.parametrize("workers", ["1", "2"])
+def test_a_sweep_of_variants_is_a_sweep_per_variant_side_by_side(
+    write_mission: Any, tmp_path: Path, workers: str
+) -> None:
+    path = write_mission(SHORT)
+    out = tmp_path / "grid"
+    args = ("--seeds", "0-1", "--workers", workers, "--out", out, "--quiet", *VARY)
+    code, output = invoke("sweep", path, *args)
+    assert code == 1, output  # the variants that wait for the convergence fail
+    names = [f"variant-{i}" for i in range(1, 5)]
+    assert sorted(p.name for p in out.iterdir()) == ["report.json", *names]
+    doc = json.loads((out / "report.json").read_text())
+    ends, holds = ["{duration: 3}", CONVERGED], ["1.5", "1"]
+    assert doc["vary"] == {"tasks.0.until.0": ends, "tasks.1.until.0.duration": holds}
+    assert doc["overrides"] == ["tasks.0.timeout=6.6"]
+    assert [v["values"] for v in doc["variants"]] == [
+        {"tasks.0.until.0": e, "tasks.1.until.0.duration": h} for e in ends for h in holds
+    ]
+    for name, v in zip(names, doc["variants"], strict=True):
+        # each variant a sweep of its own: the runs `sweep --set` gives, its report
+        assert v["overrides"] == doc["overrides"] + [f"{k}={x}" for k, x in v["values"].items()]
+        sets = [a for o in v["overrides"] for a in ("--set", o)]
+        alone = tmp_path / f"alone-{name}"
+        invoke("sweep", path, "--seeds", "0-1", "--out", alone, "--quiet", *sets)
+        kept = lines(out / name / "summaries.jsonl")
+        assert [without_wall_times(r) for r in kept] == [
+            without_wall_times(r) for r in lines(alone / "summaries.jsonl")
+        ]
+        report = json.loads((out / name / "report.json").read_text())
+        assert report["overrides"] == v["overrides"] and report["seeds"] == [0, 1]
+        fails = v["values"]["tasks.0.until.0"] == CONVERGED
+        assert v["brief"]["missions that succeed"] == ("0/2" if fails else "2/2")
+    text = " ".join(output.split())
+    assert "tiny: 4 variants, 2 seeds" in text
+    assert "2: variant-2, tasks.0.until.0={duration: 3} tasks.1.until.0.duration=1" in text
+    assert (
+        f"variant-3 (B) against variant-1 (A): missions that succeed: {share(0, 2, '')} "
+        f"against {share(2, 2, '')}" in text
+    )
+    assert "of 2: only B fails 2 (0, 1), only A none" in text
+    replay = f"missionkit run {path} --seed 0 " + " ".join(
+        f"--set {shlex.quote(o)}" for o in doc["variants"][2]["overrides"]
+    )
+    assert replay in text
+    # what reads a sweep reads each variant's; the grid's own report is shown again
+    code, shown = invoke("compare", out / "variant-1", out / "variant-4")
+    assert code == 0 and "variant-4 (2 runs)" in " ".join(shown.split())
+    code, shown = invoke("show", out)
+    assert code == 0 and shown.replace(str(out), "") == output.replace(str(out), "")
+    for command in ("compare", "plot"):
+        code, shown = invoke(command, out, *((out / "variant-1",) if command == "compare" else ()))
+        assert code == 2 and f"{out}: a sweep of 4 variants, each a sweep" in shown
+
+
+def test_a_sweep_of_variants_keeps_each_variants_runs(write_mission: Any, tmp_path: Path) -> None:
+    out = tmp_path / "grid"
+    args = ("--seeds", "3", "--out", out, "--quiet", "--keep-runs", "--format", "json")
+    code, output = invoke("sweep", write_mission(SHORT), *args, "--vary", "tasks.1.timeout=10,9")
+    assert code == 0, output
+    assert json.loads(output) == json.loads((out / "report.json").read_text())
+    for name in ("variant-1", "variant-2"):
+        run = out / name / "runs" / "seed-3"
+        assert json.loads((run / "summary.json").read_text())["seed"] == 3
+
+
+@pytest.mark.parametrize(
+    ("vary", "message"),
+    [
+        ("tasks.1.timeout", "--vary: 'tasks.1.timeout' is not PATH=V1,V2"),
+        ("tasks.1.timeout=1,,2", "--vary: 'tasks.1.timeout=1,,2': an empty value"),
+        (
+            "tasks.1.timeout=10,-1",
+            "--set:1:17: tasks.1.timeout: must be > 0 (got -1)\n"
+            "✗ {path}: 1 problem (--vary tasks.1.timeout=-1)",
+        ),
+        ("tasks.1.untill=1,2", "tasks.1.untill: unknown key 'untill' (did you mean 'until'?)"),
+    ],
+)
+def test_a_bad_variant_exits_2_before_any_run(
+    write_mission: Any, tmp_path: Path, vary: str, message: str
+) -> None:
+    path = write_mission(SHORT)
+    code, output = invoke("sweep", path, "--out", tmp_path / "s", "--vary", vary)
+    assert code == 2
+    assert message.format(path=path) in output, output
+    assert not (tmp_path / "s").exists()
+
+
+def test_an_interrupted_sweep_of_variants_has_run_them_on_the_same_seeds(
+    write_mission: Any, tmp_path: Path
+) -> None:
+    out = tmp_path / "g"
+    args = [sys.executable, "-m", "missionkit", "sweep", str(write_mission(SHORT))]
+    args += ["--seeds", "0-399", "--workers", "2", "--out", str(out), "--quiet"]
+    args += ["--format", "json", "--vary", "tasks.1.timeout=10,9"]
+    stdout = interrupt(args, out / "variant-2" / "summaries.jsonl", 1, signal.SIGINT, limit=120)
+    doc = json.loads(stdout)
+    assert doc["interrupted"] is True and doc["stopped"] == "interrupted"
+    first, second = (lines(out / f"variant-{i}" / "summaries.jsonl") for i in (1, 2))
+    assert 2 <= len(second) <= len(first) <= len(second) + 1 < 400  # seed by seed
+    assert [r["seed"] for r in first] == list(range(len(first)))
+    assert [v["seeds"] for v in doc["variants"]] == [len(first), len(second)]
+    assert json.loads((out / "variant-2" / "report.json").read_text())["interrupted"] is True

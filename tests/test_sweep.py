@@ -15,12 +15,14 @@ from missionkit.coordination import Response
 from missionkit.mission.errors import Diagnostic, MissionInvalid
 from missionkit.runner import MissionRun
 from missionkit.sweep import (
+    brief,
     compare,
     counts,
     difference,
     expected,
     failed,
     interval,
+    iter_grid,
     poor,
     report,
     share,
@@ -56,16 +58,57 @@ def test_pool_gives_the_summaries_of_one_process(write_mission: Any) -> None:
 
 
 def test_ray_gives_the_summaries_of_the_pool(write_mission: Any, tmp_path: Any) -> None:
-    """A local Ray instance runs the same runs (its workers get the loaded mission, not
-    its file), and keeps their run directories as the pool does."""
+    """A local Ray instance runs the same runs (its workers get each variant's loaded
+    mission, not its file), and keeps their run directories as the pool does."""
     path = str(write_mission(TASKS))
-    pooled = sweep(path, [3, 1, 2], workers=2)
-    on_ray = sweep(path, [3, 1, 2], workers=2, runs_dir=tmp_path / "runs", backend="ray")
-    assert [_comparable(s) for s in on_ray] == [_comparable(s) for s in pooled]
-    assert sorted(p.name for p in (tmp_path / "runs").iterdir()) == ["seed-1", "seed-2", "seed-3"]
+    variants = [(), ("tasks.0.until.0.duration=2",)]
+    pooled = list(iter_grid(path, [3, 1, 2], variants, workers=2))
+    dirs = [tmp_path / "a", tmp_path / "b"]
+    on_ray = list(iter_grid(path, [3, 1, 2], variants, 2, dirs, backend="ray"))
+    assert [(v, _comparable(s)) for v, s in on_ray] == [(v, _comparable(s)) for v, s in pooled]
+    for d in dirs:
+        assert sorted(p.name for p in d.iterdir()) == ["seed-1", "seed-2", "seed-3"]
     import ray
 
     assert not ray.is_initialized()  # the instance it started is shut down
+
+
+@pytest.mark.parametrize("workers", [1, 2])
+def test_a_grid_runs_the_variants_seed_by_seed_as_their_own_sweeps(
+    write_mission: Any, workers: int
+) -> None:
+    """The variants of a seed one after the other (a grid cut short has run them on the same
+    seeds), each run the run its own sweep would give."""
+    path = str(write_mission(TASKS))
+    variants = [(), ("tasks.0.until.0.duration=2",), ("tasks.0.until.0.duration=1",)]
+    got = list(iter_grid(path, [5, 2], variants, workers=workers))
+    assert [(v, s["seed"]) for v, s in got] == [(0, 5), (1, 5), (2, 5), (0, 2), (1, 2), (2, 2)]
+    for i, overrides in enumerate(variants):
+        alone = sweep(path, [5, 2], overrides)
+        assert [_comparable(s) for v, s in got if v == i] == [_comparable(s) for s in alone]
+    assert got[0][1]["sim_time_s"] > got[1][1]["sim_time_s"] > got[2][1]["sim_time_s"]
+
+
+def test_a_grid_loads_every_variant_before_any_run(write_mission: Any, tmp_path: Any) -> None:
+    path = str(write_mission(TASKS))
+    grid = iter_grid(path, range(4), [(), ("tasks.0.timeout=-5",)], 2, [tmp_path / "a", None])
+    with pytest.raises(MissionInvalid) as caught:
+        next(grid)
+    assert [d.path for d in caught.value.diagnostics] == ["tasks.0.timeout"]
+    assert not (tmp_path / "a").exists()
+    with pytest.raises(ValueError, match="2 variants, but 1 run directories"):
+        next(iter_grid(path, [0], [(), ()], runs_dirs=[None]))
+
+
+def test_the_brief_of_a_sweep_is_its_counts_and_medians() -> None:
+    runs = [_expecting(0, 0.9, 0.3), _expecting(1, 0.5, 0.05), _expecting(2, None, 0.2)]
+    cells = brief(runs, "follow")
+    assert cells["missions that succeed"] == "3/3"
+    assert cells["f.x: median iterations to converge"] == "100"
+    assert cells["f.x: mean reward >= 0.7 in follow"] == "1/3"
+    assert cells["minimum wall distance > 0.1 m in follow"] == "2/3"
+    assert cells["f.x: median mean reward in follow"] == "0.70"
+    assert brief([]) == {"runs": "0"}
 
 
 def test_an_unknown_backend_is_refused(write_mission: Any) -> None:
