@@ -1,7 +1,7 @@
 """SONQL beside a Stable-Baselines3 DQN, and beside two policies that learn nothing (not a test).
 
     .venv/bin/python benchmarks/bench_dqn.py [--mission uris_follow] [--dof target_following.x]
-        [--seeds 0-7] [--learners sonql,sonql-frozen,dqn-zoo,dqn-table1,random,still]
+        [--seeds 0-7] [--learners sonql,sonql-frozen,dqn-zoo,dqn-table1,...]
         [--workers 2] [--full-budget] [--max-sim-time S] [--json PATH]
 
 Every learner meets the same episodes, side by side in one run, seed by seed: the mission
@@ -32,6 +32,8 @@ Learners:
   newest, not SONQL's density database) swept 10 times a step, its target the current
   network (SONQL's has no lagging copy). It learns from the action it chose, SONQL from the
   executed one (they differ when the repulsion acts);
+- ``dqn-table1-executed``: the same, learning from the executed action as SONQL does (the
+  grid action nearest the coordinated one, ``info["executed"]``, in its buffer);
 - ``random``: a uniform grid action at each step; ``still``: 0 at each step. They learn
   nothing, and show what the measures give without learning.
 
@@ -60,7 +62,15 @@ from missionkit.mission.loader import LoadedMission, load_mission  # noqa: E402
 from missionkit.mission.models import DurationCond  # noqa: E402
 
 OUT = HERE / "out" / "dqn.json"
-LEARNERS = ("sonql", "sonql-frozen", "dqn-zoo", "dqn-table1", "random", "still")
+LEARNERS = (
+    "sonql",
+    "sonql-frozen",
+    "dqn-zoo",
+    "dqn-table1",
+    "dqn-table1-executed",
+    "random",
+    "still",
+)
 #: The papers' iterations for URIS's X (000 §IV-B: "X learned in 350 iterations").
 PAPERS_ITERATIONS = 350
 
@@ -184,10 +194,25 @@ def _sonql(loaded: LoadedMission, dof: str, seed: int, max_sim: float | None) ->
     return out
 
 
-def _dqn_model(env: Any, params: dict[str, Any], seed: int) -> Any:
+def _dqn_model(env: Any, params: dict[str, Any], seed: int, executed: bool = False) -> Any:
+    """SB3's DQN with ``params``; ``executed``: its buffer takes the executed action."""
+    import numpy as np
     import torch
     from stable_baselines3 import DQN
     from stable_baselines3.common.logger import Logger
+
+    class ExecutedDQN(DQN):
+        """Learns from the action executed (the grid action nearest the coordinated one),
+        as SONQL does, not from the one it chose."""
+
+        def _store_transition(
+            self, buffer: Any, action: Any, new_obs: Any, reward: Any, dones: Any, infos: Any
+        ) -> None:
+            done = infos[0].get("executed", float("nan"))
+            if np.isfinite(done):  # nan: no sample closed (the episode's end)
+                action = action.copy()
+                action[0] = np.abs(env.actions - done).argmin()
+            super()._store_transition(buffer, action, new_obs, reward, dones, infos)
 
     p = dict(params)
     policy_kwargs: dict[str, Any] = {"net_arch": p.pop("net_arch")}
@@ -195,7 +220,8 @@ def _dqn_model(env: Any, params: dict[str, Any], seed: int) -> Any:
         policy_kwargs["activation_fn"] = torch.nn.Tanh
     if p.pop("sgd", False):
         policy_kwargs["optimizer_class"] = torch.optim.SGD
-    model = DQN("MlpPolicy", env, seed=seed, device="cpu", policy_kwargs=policy_kwargs, **p)
+    kind = ExecutedDQN if executed else DQN
+    model = kind("MlpPolicy", env, seed=seed, device="cpu", policy_kwargs=policy_kwargs, **p)
     model.set_logger(Logger(folder=None, output_formats=[]))  # SB3's own makes a folder a run
     return model
 
@@ -215,7 +241,8 @@ def _agent(
     try:
         start = time.perf_counter()
         if learner.startswith("dqn"):
-            model = _dqn_model(env, ZOO_CARTPOLE if learner == "dqn-zoo" else TABLE1, seed)
+            params = ZOO_CARTPOLE if learner == "dqn-zoo" else TABLE1
+            model = _dqn_model(env, params, seed, executed=learner.endswith("-executed"))
             stop = _until_task_ends(learning)
             model.learn(total_timesteps=budget, callback=stop)
             wall: float | None = time.perf_counter() - start

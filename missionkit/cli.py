@@ -521,9 +521,15 @@ def sweep(
     2 invalid input, 130 interrupted)."""
     try:
         seeds = parse_seeds(seeds_text)
-        axes = [parse_vary(text) for text in vary or ()]
     except ValueError as e:
-        print_plain(f"{'--seeds' if not vary or 'seed' in str(e) else '--vary'}: {e}", err)
+        print_plain(f"--seeds: {e}", err)
+        raise typer.Exit(EXIT_INVALID) from None
+    try:
+        axes = dict(parse_vary(text) for text in vary or ())
+        if len(axes) < len(vary or ()):
+            raise ValueError("a field varied twice: give its values in one --vary")
+    except ValueError as e:
+        print_plain(f"--vary: {e}", err)
         raise typer.Exit(EXIT_INVALID) from None
     if address is not None and backend is not Backend.ray:
         print_plain("--address: a Ray cluster's address, for --backend ray", err)
@@ -532,8 +538,8 @@ def sweep(
     loaded = _load_or_exit(file, base)
     for d in () if quiet else loaded.warnings:  # it runs all the same
         print_plain(d.format(), err)
-    variants = [Variant(base, {})] if not axes else grid_variants(base, axes)
-    for v in variants[1:] if not axes else variants:
+    variants = grid_variants(base, axes) if axes else [Variant(base, {})]
+    for v in variants if axes else ():  # each loaded now, so that a bad one exits 2 at once
         _load_or_exit(file, v.overrides, context=f" (--vary {_label(v.values)})")
     tasks = [t.name for t in loaded.mission.tasks]
     focus = loaded.mission.focus_task() if focus is None else focus
@@ -581,7 +587,8 @@ def sweep(
         for d, doc in zip(dirs, docs, strict=True):
             _write_report(d, doc)
         if axes:
-            doc = _grid_doc(head | {"overrides": base} | tail, variants, dirs, docs, runs)
+            what = head | {"overrides": base, "vary": axes} | tail
+            doc = _grid_doc(what, variants, dirs, docs, runs)
             _write_report(target, doc)
         if output_format is Format.json:
             print_plain(json.dumps(doc, indent=1))
@@ -604,13 +611,13 @@ class Variant(NamedTuple):
     values: dict[str, str]
 
 
-def grid_variants(base: list[str], axes: list[tuple[str, list[str]]]) -> list[Variant]:
-    """Every combination of the values varied, the first value of each field first (the
-    baseline), the last field's changing fastest."""
+def grid_variants(base: list[str], axes: dict[str, list[str]]) -> list[Variant]:
+    """Every combination of the values of each field varied (``axes``), the first values
+    first (the baseline), the last field's changing fastest."""
     import itertools
 
-    paths = [path for path, _ in axes]
-    combos = itertools.product(*(values for _, values in axes))
+    paths = list(axes)
+    combos = itertools.product(*axes.values())
     chosen = [dict(zip(paths, c, strict=True)) for c in combos]
     return [Variant([*base, *(f"{p}={v}" for p, v in c.items())], c) for c in chosen]
 
@@ -663,24 +670,22 @@ def _grid_doc(
     docs: list[dict[str, Any]],
     runs: list[list[dict[str, Any]]],
 ) -> dict[str, Any]:
-    """A ``--vary`` sweep's own report.json: each variant's report (its sweep directory has
-    the whole of it) and each variant compared with the first, seed for seed."""
+    """A ``--vary`` sweep's own report.json: ``what`` was swept; each variant's values, its
+    report in brief and its runs to look at (its sweep directory has the whole report); and
+    each variant against the first, seed for seed (:func:`~missionkit.sweep.compare`; no
+    rows where either has no run yet)."""
     from missionkit.sweep import brief, compare
 
-    doc = {k: what[k] for k in ("mission", "file", "overrides", "backend")}
-    doc["vary"] = {path: [] for path in variants[0].values}
-    for v in variants:
-        for path, value in v.values.items():
-            if value not in doc["vary"][path]:
-                doc["vary"][path].append(value)
+    focus = what["focus"]
+    doc = {k: what[k] for k in ("mission", "file", "overrides", "vary", "backend")}
     doc |= {k: what[k] for k in ("focus", "interrupted", "stopped")}
     doc["variants"] = [
         {"dir": d.name, "values": v.values, "overrides": v.overrides, "seeds": len(r)}
-        | {"brief": brief(r, what["focus"]), "failed": vdoc["failed"], "poor": vdoc["poor"]}
+        | {"brief": brief(r, focus), "failed": vdoc["failed"], "poor": vdoc["poor"]}
         for v, d, vdoc, r in zip(variants, dirs, docs, runs, strict=True)
     ]
     doc["against_first"] = {
-        d.name: [list(row) for row in compare(runs[0], r, what["focus"])] if runs[0] and r else []
+        d.name: [list(row) for row in compare(runs[0], r, focus)] if runs[0] and r else []
         for d, r in zip(dirs[1:], runs[1:], strict=True)
     }
     return doc

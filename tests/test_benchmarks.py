@@ -6,6 +6,7 @@ import json
 import subprocess
 import sys
 from pathlib import Path
+from typing import Any
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -118,3 +119,42 @@ def test_bench_dqn_sets_the_learners_on_the_same_episodes(tmp_path: Path) -> Non
         assert row["outcome"] == "interrupted"  # the 40 s cap, in learn_x
     for learner in rows:
         assert f"| {learner} |" in done.stdout
+
+
+def test_the_executed_dqn_learns_from_the_executed_action(monkeypatch: Any) -> None:
+    """``dqn-table1-executed``'s buffer holds the grid action nearest each executed one (the
+    wall's repulsion overrides X's reverse here, the vehicle starting 0.75 m off the wall),
+    where SB3's own holds what it chose."""
+    import importlib.util
+
+    import numpy as np
+
+    from missionkit.envs import DofEnv
+    from missionkit.mission.loader import load_mission
+
+    spec = importlib.util.spec_from_file_location("bench_dqn", ROOT / "benchmarks" / "bench_dqn.py")
+    assert spec is not None and spec.loader is not None
+    bench = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(bench)
+    loaded = load_mission(ROOT / "missions" / "uris_follow.yaml")
+    buffers = []
+    for executed in (False, True):
+        env = DofEnv(loaded, "target_following.x", seed=0, max_sim_time=40)
+        seen: list[tuple[int, float]] = []
+        step = env.step
+
+        def recorded(action: Any, step: Any = step, seen: list[tuple[int, float]] = seen) -> Any:
+            result = step(action)
+            seen.append((int(action), result[4].get("executed", float("nan"))))
+            return result
+
+        monkeypatch.setattr(env, "step", recorded)
+        model = bench._dqn_model(env, bench.TABLE1, 0, executed=executed)
+        model.learn(total_timesteps=45)  # within its 50-sample buffer
+        stored = model.replay_buffer.actions[: len(seen), 0, 0].astype(int).tolist()
+        env.close()
+        nearest = [int(np.abs(env.actions - e).argmin()) for _, e in seen]
+        assert stored == (nearest if executed else [a for a, _ in seen])
+        buffers.append(stored)
+        assert sum(a != n for (a, _), n in zip(seen, nearest, strict=True)) > 0  # they differ
+    assert buffers[0] != buffers[1]

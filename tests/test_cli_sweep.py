@@ -599,21 +599,26 @@ def test_a_sweep_of_variants_keeps_each_variants_runs(write_mission: Any, tmp_pa
 @pytest.mark.parametrize(
     ("vary", "message"),
     [
-        ("tasks.1.timeout", "--vary: 'tasks.1.timeout' is not PATH=V1,V2"),
-        ("tasks.1.timeout=1,,2", "--vary: 'tasks.1.timeout=1,,2': an empty value"),
+        (["tasks.1.timeout"], "--vary: 'tasks.1.timeout' is not PATH=V1,V2"),
+        (["tasks.1.timeout=1,,2"], "--vary: 'tasks.1.timeout=1,,2': an empty value"),
         (
-            "tasks.1.timeout=10,-1",
+            ["tasks.1.timeout=1,2", "tasks.1.timeout=3"],
+            "--vary: a field varied twice: give its values in one --vary",
+        ),
+        (
+            ["tasks.1.timeout=10,-1"],
             "--set:1:17: tasks.1.timeout: must be > 0 (got -1)\n"
             "✗ {path}: 1 problem (--vary tasks.1.timeout=-1)",
         ),
-        ("tasks.1.untill=1,2", "tasks.1.untill: unknown key 'untill' (did you mean 'until'?)"),
+        (["tasks.1.untill=1,2"], "tasks.1.untill: unknown key 'untill' (did you mean 'until'?)"),
     ],
 )
 def test_a_bad_variant_exits_2_before_any_run(
-    write_mission: Any, tmp_path: Path, vary: str, message: str
+    write_mission: Any, tmp_path: Path, vary: list[str], message: str
 ) -> None:
     path = write_mission(SHORT)
-    code, output = invoke("sweep", path, "--out", tmp_path / "s", "--vary", vary)
+    options = [a for v in vary for a in ("--vary", v)]
+    code, output = invoke("sweep", path, "--out", tmp_path / "s", *options)
     assert code == 2
     assert message.format(path=path) in output, output
     assert not (tmp_path / "s").exists()
