@@ -729,8 +729,7 @@ def _sweep_into(
                 done += 1
                 if status is not None:
                     bad = sum(r["outcome"] != "success" for v in runs for r in v)
-                    what = "seeds" if len(dirs) == 1 else "runs"
-                    status.update(f"{done}/{total} {what} run, {bad} did not succeed")
+                    status.update(f"{done}/{total} runs done, {bad} did not succeed")
         except KeyboardInterrupt:
             return runs, INTERRUPTED
         except WorkerDied:  # a worker killed (out of memory, kill -9): cut short
@@ -824,6 +823,7 @@ def _print_grid(doc: dict[str, Any], target: Path) -> None:
         out.print(f"{i + 1}: {escape(v['dir'])}, {escape(_label(v['values']))}")
     first = variants[0]["dir"]
     for name, rows in doc["against_first"].items():
+        # a count that differs, or seeds that fail on one side only (their sign test)
         changed = [r for r in rows if r[1] != r[2] or "sign test" in r[4]]
         out.print(f"[bold]{escape(name)} (B) against {escape(first)} (A)[/bold]:", end="")
         out.print(" the same counts, failing on the same seeds" if not changed else "")
