@@ -519,21 +519,7 @@ def sweep(
     with `--vary`, once per seed and variant, the variants side by side (exit 0 when every
     run succeeds, 1 when one did not, a worker died or, with `--strict`, a run missed a bar,
     2 invalid input, 130 interrupted)."""
-    try:
-        seeds = parse_seeds(seeds_text)
-    except ValueError as e:
-        print_plain(f"--seeds: {e}", err)
-        raise typer.Exit(EXIT_INVALID) from None
-    try:
-        axes = dict(parse_vary(text) for text in vary or ())
-        if len(axes) < len(vary or ()):
-            raise ValueError("a field varied twice: give its values in one --vary")
-    except ValueError as e:
-        print_plain(f"--vary: {e}", err)
-        raise typer.Exit(EXIT_INVALID) from None
-    if address is not None and backend is not Backend.ray:
-        print_plain("--address: a Ray cluster's address, for --backend ray", err)
-        raise typer.Exit(EXIT_INVALID)
+    seeds, axes = _sweep_options(seeds_text, vary, address, backend)
     base = overrides or []
     loaded = _load_or_exit(file, base)
     for d in () if quiet else loaded.warnings:  # it runs all the same
@@ -577,30 +563,42 @@ def sweep(
             print_plain(f"--backend {backend.value}: {e}", err)
             raise typer.Exit(EXIT_INVALID) from None
         interrupt.disarm()  # the runs are over: another signal does not cut their report short
-        head = {"mission": loaded.mission.name, "file": file}
-        tail = {"backend": backend.value, "focus": focus, "interrupted": stopped == INTERRUPTED}
-        tail["stopped"] = stopped
-        docs = [
-            _sweep_doc(head | {"overrides": v.overrides} | tail, r, focus)
-            for v, r in zip(variants, runs, strict=True)
-        ]
-        for d, doc in zip(dirs, docs, strict=True):
-            _write_report(d, doc)
-        if axes:
-            what = head | {"overrides": base, "vary": axes} | tail
-            doc = _grid_doc(what, variants, dirs, docs, runs)
-            _write_report(target, doc)
+        what = {"mission": loaded.mission.name, "file": file, "overrides": base, "vary": axes}
+        what |= {"backend": backend.value, "focus": focus, "interrupted": stopped == INTERRUPTED}
+        what["stopped"] = stopped
+        doc = _write_reports(what, variants, dirs, runs)
         if output_format is Format.json:
             print_plain(json.dumps(doc, indent=1))
-        elif axes:
-            _print_grid(doc, target)
         else:
-            _print_sweep(doc, target)
+            (_print_grid if axes else _print_sweep)(doc, target)
     if stopped == INTERRUPTED:
         raise typer.Exit(130)
     every = [r for variant in runs for r in variant]
     ok = stopped is None and all(r["outcome"] == "success" for r in every)
     raise typer.Exit(0 if ok and not (strict and any(map(unmet, every))) else 1)
+
+
+def _sweep_options(
+    seeds_text: str, vary: list[str] | None, address: str | None, backend: Backend
+) -> tuple[list[int], dict[str, list[str]]]:
+    """The seeds and the fields varied (path -> values) a sweep's options give, or exit 2
+    saying which option is wrong."""
+    try:
+        seeds = parse_seeds(seeds_text)
+    except ValueError as e:
+        print_plain(f"--seeds: {e}", err)
+        raise typer.Exit(EXIT_INVALID) from None
+    try:
+        axes = dict(parse_vary(text) for text in vary or ())
+        if len(axes) < len(vary or ()):
+            raise ValueError("a field varied twice: give its values in one --vary")
+    except ValueError as e:
+        print_plain(f"--vary: {e}", err)
+        raise typer.Exit(EXIT_INVALID) from None
+    if address is not None and backend is not Backend.ray:
+        print_plain("--address: a Ray cluster's address, for --backend ray", err)
+        raise typer.Exit(EXIT_INVALID)
+    return seeds, axes
 
 
 class Variant(NamedTuple):
@@ -689,6 +687,25 @@ def _grid_doc(
         for d, r in zip(dirs[1:], runs[1:], strict=True)
     }
     return doc
+
+
+def _write_reports(
+    what: dict[str, Any], variants: list[Variant], dirs: list[Path], runs: list[list[Any]]
+) -> dict[str, Any]:
+    """Each variant's report.json in its sweep directory and, for a ``--vary`` sweep, the
+    grid's own in the directory above; the report the sweep shows (the grid's, or the one
+    sweep's)."""
+    docs = [
+        _sweep_doc(what | {"overrides": v.overrides}, r, what["focus"])
+        for v, r in zip(variants, runs, strict=True)
+    ]
+    shown = docs[0]
+    for d, doc in zip(dirs, docs, strict=True):
+        _write_report(d, doc)
+    if what["vary"]:
+        shown = _grid_doc(what, variants, dirs, docs, runs)
+        _write_report(dirs[0].parent, shown)
+    return shown
 
 
 def _write_report(directory: Path, doc: dict[str, Any]) -> None:
@@ -928,10 +945,7 @@ def show(
                 )
                 print_plain(f"{option}: {path.parent} is a sweep, not a run ({where})", err)
                 raise typer.Exit(EXIT_INVALID)
-            if "variants" in summary:
-                _print_grid(summary, path.parent)
-            else:
-                _print_sweep(summary, path.parent)
+            (_print_grid if "variants" in summary else _print_sweep)(summary, path.parent)
         else:
             if with_events:
                 _print_events(path.parent / "events.jsonl")
@@ -1029,8 +1043,7 @@ def plot(
     not a run's)."""
     from missionkit.figures import NotARun, RunData, draw_convergence, draw_run, sweep_runs
 
-    for d in run_dirs:
-        _not_a_grid(d, "plot one of them")
+    _not_a_grid(run_dirs, "plot one of them")
     kept = sweep_runs(run_dirs[0]) if len(run_dirs) == 1 else None
     if kept is not None:  # a sweep: its runs, its figures beside its report
         out_dir = out_dir or run_dirs[0] / "figures"
@@ -1070,7 +1083,7 @@ def _read_sweep(path: Path) -> tuple[dict[str, Any], list[dict[str, Any]]]:
     from missionkit.telemetry import read_json_lines
 
     directory = path.parent if path.name == "report.json" and path.is_file() else path
-    _not_a_grid(directory, "compare two of them, or read its report with `missionkit show`")
+    _not_a_grid([directory], "compare two of them, or read its report with `missionkit show`")
     if directory.exists() and not directory.is_dir():
         print_plain(f"{path}: not a sweep directory, nor its report.json", err)
         raise typer.Exit(EXIT_INVALID)
@@ -1098,19 +1111,21 @@ def _read_sweep(path: Path) -> tuple[dict[str, Any], list[dict[str, Any]]]:
     return report, runs
 
 
-def _not_a_grid(directory: Path, instead: str) -> None:
-    """Exit 2 if ``directory`` is a ``--vary`` sweep's, whose runs are in its variants'
-    sweep directories, saying which they are and what to do ``instead``."""
-    try:
-        doc = json.loads((directory / "report.json").read_text(encoding="utf-8"))
-        names = [v["dir"] for v in doc["variants"]]
-    except (OSError, UnicodeDecodeError, ValueError, TypeError, KeyError):
-        return
-    where = ", ".join(str(directory / n) for n in names)
-    print_plain(
-        f"{directory}: a sweep of {len(names)} variants, each a sweep ({where}): {instead}", err
-    )
-    raise typer.Exit(EXIT_INVALID)
+def _not_a_grid(directories: list[Path], instead: str) -> None:
+    """Exit 2 if one of ``directories`` is a ``--vary`` sweep's, whose runs are in its
+    variants' sweep directories, saying which they are and what to do ``instead``."""
+    for directory in directories:
+        try:
+            doc = json.loads((directory / "report.json").read_text(encoding="utf-8"))
+            names = [v["dir"] for v in doc["variants"]]
+        except (OSError, UnicodeDecodeError, ValueError, TypeError, KeyError):
+            continue
+        where = ", ".join(str(directory / n) for n in names)
+        print_plain(
+            f"{directory}: a sweep of {len(names)} variants, each a sweep ({where}): {instead}",
+            err,
+        )
+        raise typer.Exit(EXIT_INVALID)
 
 
 def _not_found(directory: Path, name: str, kind: str) -> str:
