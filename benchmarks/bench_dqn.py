@@ -34,6 +34,8 @@ Learners:
   executed one (they differ when the repulsion acts);
 - ``dqn-table1-executed``: the same, learning from the executed action as SONQL does (the
   grid action nearest the coordinated one, ``info["executed"]``, in its buffer);
+- ``dqn-table1-sa``: the same, with SONQL's network: (state, action) in, one Q out (6 tanh
+  neurons), evaluated at each grid action, where SB3's maps a state to 21 Qs;
 - ``random``: a uniform grid action at each step; ``still``: 0 at each step. They learn
   nothing, and show what the measures give without learning.
 
@@ -68,6 +70,7 @@ LEARNERS = (
     "dqn-zoo",
     "dqn-table1",
     "dqn-table1-executed",
+    "dqn-table1-sa",
     "random",
     "still",
 )
@@ -194,12 +197,24 @@ def _sonql(loaded: LoadedMission, dof: str, seed: int, max_sim: float | None) ->
     return out
 
 
-def _dqn_model(env: Any, params: dict[str, Any], seed: int, executed: bool = False) -> Any:
-    """SB3's DQN with ``params``; ``executed``: its buffer takes the executed action."""
+#: Each DQN learner: its hyperparameters, whether its buffer takes the executed action, and
+#: whether its network is SONQL's (state, action) -> Q.
+DQNS: dict[str, tuple[dict[str, Any], bool, bool]] = {
+    "dqn-zoo": (ZOO_CARTPOLE, False, False),
+    "dqn-table1": (TABLE1, False, False),
+    "dqn-table1-executed": (TABLE1, True, False),
+    "dqn-table1-sa": (TABLE1, False, True),
+}
+
+
+def _dqn_model(env: Any, learner: str, seed: int) -> Any:
+    """SB3's DQN as ``learner`` (:data:`DQNS`) says, in ``env``."""
     import numpy as np
     import torch
     from stable_baselines3 import DQN
     from stable_baselines3.common.logger import Logger
+
+    params, executed, state_action = DQNS[learner]
 
     class ExecutedDQN(DQN):
         """Learns from the action executed (the grid action nearest the coordinated one),
@@ -220,10 +235,40 @@ def _dqn_model(env: Any, params: dict[str, Any], seed: int, executed: bool = Fal
         policy_kwargs["activation_fn"] = torch.nn.Tanh
     if p.pop("sgd", False):
         policy_kwargs["optimizer_class"] = torch.optim.SGD
+    policy: Any = _state_action_policy(env.actions) if state_action else "MlpPolicy"
     kind = ExecutedDQN if executed else DQN
-    model = kind("MlpPolicy", env, seed=seed, device="cpu", policy_kwargs=policy_kwargs, **p)
+    model = kind(policy, env, seed=seed, device="cpu", policy_kwargs=policy_kwargs, **p)
     model.set_logger(Logger(folder=None, output_formats=[]))  # SB3's own makes a folder a run
     return model
+
+
+def _state_action_policy(actions: Any) -> Any:
+    """An SB3 DQN policy whose network is SONQL's: (state, action) in, one Q out, evaluated
+    at each of the grid's ``actions`` (SB3's own maps a state to one Q per action)."""
+    import torch
+    from stable_baselines3.common.torch_layers import create_mlp
+    from stable_baselines3.dqn.policies import DQNPolicy, QNetwork
+
+    grid = torch.as_tensor(actions, dtype=torch.float32).unsqueeze(1)  # (n, 1), on the CPU
+
+    class StateActionQ(QNetwork):
+        def __init__(self, *args: Any, **kwargs: Any) -> None:
+            super().__init__(*args, **kwargs)
+            layers = create_mlp(self.features_dim + 1, 1, self.net_arch, self.activation_fn)
+            self.q_net = torch.nn.Sequential(*layers)
+
+        def forward(self, obs: Any) -> Any:
+            features = self.extract_features(obs, self.features_extractor)
+            b, n = len(features), len(grid)
+            pairs = torch.cat([features.repeat_interleave(n, 0), grid.repeat(b, 1)], 1)
+            return self.q_net(pairs).view(b, n)
+
+    class StateActionPolicy(DQNPolicy):
+        def make_q_net(self) -> QNetwork:
+            args = self._update_features_extractor(self.net_args, features_extractor=None)
+            return StateActionQ(**args).to(self.device)
+
+    return StateActionPolicy
 
 
 def _agent(
@@ -241,8 +286,7 @@ def _agent(
     try:
         start = time.perf_counter()
         if learner.startswith("dqn"):
-            params = ZOO_CARTPOLE if learner == "dqn-zoo" else TABLE1
-            model = _dqn_model(env, params, seed, executed=learner.endswith("-executed"))
+            model = _dqn_model(env, learner, seed)
             stop = _until_task_ends(learning)
             model.learn(total_timesteps=budget, callback=stop)
             wall: float | None = time.perf_counter() - start

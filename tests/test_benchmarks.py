@@ -121,21 +121,27 @@ def test_bench_dqn_sets_the_learners_on_the_same_episodes(tmp_path: Path) -> Non
         assert f"| {learner} |" in done.stdout
 
 
-def test_the_executed_dqn_learns_from_the_executed_action(monkeypatch: Any) -> None:
-    """``dqn-table1-executed``'s buffer holds the grid action nearest each executed one (the
-    wall's repulsion overrides X's reverse here, the vehicle starting 0.75 m off the wall),
-    where SB3's own holds what it chose."""
+def _bench_dqn() -> Any:
+    """``benchmarks/bench_dqn.py`` as a module (the benchmarks are scripts, not a package)."""
     import importlib.util
-
-    import numpy as np
-
-    from missionkit.envs import DofEnv
-    from missionkit.mission.loader import load_mission
 
     spec = importlib.util.spec_from_file_location("bench_dqn", ROOT / "benchmarks" / "bench_dqn.py")
     assert spec is not None and spec.loader is not None
     bench = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(bench)
+    return bench
+
+
+def test_the_executed_dqn_learns_from_the_executed_action(monkeypatch: Any) -> None:
+    """``dqn-table1-executed``'s buffer holds the grid action nearest each executed one (the
+    wall's repulsion overrides X's reverse here, the vehicle starting 0.75 m off the wall),
+    where SB3's own holds what it chose."""
+    import numpy as np
+
+    from missionkit.envs import DofEnv
+    from missionkit.mission.loader import load_mission
+
+    bench = _bench_dqn()
     loaded = load_mission(ROOT / "missions" / "uris_follow.yaml")
     buffers = []
     for executed in (False, True):
@@ -149,7 +155,7 @@ def test_the_executed_dqn_learns_from_the_executed_action(monkeypatch: Any) -> N
             return result
 
         monkeypatch.setattr(env, "step", recorded)
-        model = bench._dqn_model(env, bench.TABLE1, 0, executed=executed)
+        model = bench._dqn_model(env, "dqn-table1-executed" if executed else "dqn-table1", 0)
         model.learn(total_timesteps=45)  # within its 50-sample buffer
         stored = model.replay_buffer.actions[: len(seen), 0, 0].astype(int).tolist()
         env.close()
@@ -158,3 +164,27 @@ def test_the_executed_dqn_learns_from_the_executed_action(monkeypatch: Any) -> N
         buffers.append(stored)
         assert sum(a != n for (a, _), n in zip(seen, nearest, strict=True)) > 0  # they differ
     assert buffers[0] != buffers[1]
+
+
+def test_the_state_action_dqn_has_sonqls_network() -> None:
+    """``dqn-table1-sa``'s Q of each grid action is one network of (state, action), sized as
+    SONQL's for the DOF (Table 1: 6 tanh neurons, one linear output)."""
+    import torch
+
+    from missionkit.envs import DofEnv
+    from missionkit.learning.network import Layout
+    from missionkit.mission.loader import load_mission
+
+    bench = _bench_dqn()
+    env = DofEnv(load_mission(ROOT / "missions" / "uris_follow.yaml"), "target_following.x")
+    model = bench._dqn_model(env, "dqn-table1-sa", 0)
+    net = model.q_net.q_net
+    assert sum(p.numel() for p in net.parameters()) == Layout([3, 6, 1]).numel
+    assert isinstance(net[1], torch.nn.Tanh)
+    states = torch.tensor([[0.3, 0.0], [0.9, -0.1]])
+    q = model.q_net(states).detach()
+    assert q.shape == (2, len(env.actions))
+    for i, j in ((0, 0), (1, 7), (1, 20)):
+        pair = torch.tensor([[*states[i].tolist(), float(env.actions[j])]])
+        assert torch.allclose(q[i, j], net(pair).detach()[0, 0])
+    env.close()
