@@ -842,8 +842,9 @@ def _print_grid(doc: dict[str, Any], target: Path) -> None:
     for name, rows in doc["against_first"].items():
         # a count that differs, or seeds that fail on one side only (their sign test)
         changed = [r for r in rows if r[1] != r[2] or "sign test" in r[4]]
+        same = " the same counts, failing on the same seeds" if rows else " no runs to compare"
         out.print(f"[bold]{escape(name)} (B) against {escape(first)} (A)[/bold]:", end="")
-        out.print(" the same counts, failing on the same seeds" if not changed else "")
+        out.print(same if not changed else "")
         for measure, a, b, change, moved in changed:
             out.print(f"  {escape(measure)}: {escape(b)} against {escape(a)}, {escape(change)}")
             out.print(f"    {escape(moved)}")

@@ -639,3 +639,20 @@ def test_an_interrupted_sweep_of_variants_has_run_them_on_the_same_seeds(
     assert [r["seed"] for r in first] == list(range(len(first)))
     assert [v["seeds"] for v in doc["variants"]] == [len(first), len(second)]
     assert json.loads((out / "variant-2" / "report.json").read_text())["interrupted"] is True
+
+
+def test_a_sweep_of_variants_stopped_before_a_run_ended_says_so(tmp_path: Path) -> None:
+    """A grid's report with no run in a variant (a Ctrl-C at once) compares nothing."""
+    variant = {"values": {"a": "1"}, "overrides": ["a=1"], "seeds": 0, "failed": [], "poor": {}}
+    doc = {"mission": "m", "file": "m.yaml", "stopped": "interrupted", "focus": "f"}
+    doc["variants"] = [
+        variant | {"dir": "variant-1", "brief": {"runs": "0"}},
+        variant | {"dir": "variant-2", "brief": {"runs": "0"}, "values": {"a": "2"}},
+    ]
+    doc["against_first"] = {"variant-2": []}
+    (tmp_path / "report.json").write_text(json.dumps(doc))
+    code, shown = invoke("show", tmp_path)
+    assert code == 0, shown
+    text = " ".join(shown.split())
+    assert "m: 2 variants, 0 seeds (interrupted)" in text
+    assert "variant-2 (B) against variant-1 (A): no runs to compare" in text
