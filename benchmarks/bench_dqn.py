@@ -64,16 +64,6 @@ from missionkit.mission.loader import LoadedMission, load_mission  # noqa: E402
 from missionkit.mission.models import DurationCond  # noqa: E402
 
 OUT = HERE / "out" / "dqn.json"
-LEARNERS = (
-    "sonql",
-    "sonql-frozen",
-    "dqn-zoo",
-    "dqn-table1",
-    "dqn-table1-executed",
-    "dqn-table1-sa",
-    "random",
-    "still",
-)
 #: The papers' iterations for URIS's X (000 §IV-B: "X learned in 350 iterations").
 PAPERS_ITERATIONS = 350
 
@@ -108,6 +98,17 @@ TABLE1: dict[str, Any] = {
     "tanh": True,
     "sgd": True,
 }
+
+
+#: Each DQN learner: its hyperparameters, whether its buffer takes the executed action, and
+#: whether its network is SONQL's (state, action) -> Q.
+DQNS: dict[str, tuple[dict[str, Any], bool, bool]] = {
+    "dqn-zoo": (ZOO_CARTPOLE, False, False),
+    "dqn-table1": (TABLE1, False, False),
+    "dqn-table1-executed": (TABLE1, True, False),
+    "dqn-table1-sa": (TABLE1, False, True),
+}
+LEARNERS = ("sonql", "sonql-frozen", *DQNS, "random", "still")
 
 
 def _parse_seeds(text: str) -> list[int]:
@@ -197,16 +198,6 @@ def _sonql(loaded: LoadedMission, dof: str, seed: int, max_sim: float | None) ->
     return out
 
 
-#: Each DQN learner: its hyperparameters, whether its buffer takes the executed action, and
-#: whether its network is SONQL's (state, action) -> Q.
-DQNS: dict[str, tuple[dict[str, Any], bool, bool]] = {
-    "dqn-zoo": (ZOO_CARTPOLE, False, False),
-    "dqn-table1": (TABLE1, False, False),
-    "dqn-table1-executed": (TABLE1, True, False),
-    "dqn-table1-sa": (TABLE1, False, True),
-}
-
-
 def _dqn_model(env: Any, learner: str, seed: int) -> Any:
     """SB3's DQN as ``learner`` (:data:`DQNS`) says, in ``env``."""
     import numpy as np
@@ -223,10 +214,10 @@ def _dqn_model(env: Any, learner: str, seed: int) -> Any:
         def _store_transition(
             self, buffer: Any, action: Any, new_obs: Any, reward: Any, dones: Any, infos: Any
         ) -> None:
-            done = infos[0].get("executed", float("nan"))
-            if np.isfinite(done):  # nan: no sample closed (the episode's end)
+            taken = infos[0].get("executed", float("nan"))
+            if np.isfinite(taken):  # nan: no sample closed (the episode's end)
                 action = action.copy()
-                action[0] = np.abs(env.actions - done).argmin()
+                action[0] = np.abs(env.actions - taken).argmin()
             super()._store_transition(buffer, action, new_obs, reward, dones, infos)
 
     p = dict(params)
