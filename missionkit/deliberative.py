@@ -272,6 +272,21 @@ class ActiveTask:
             return TaskEnd("failure", f"timeout after {timeout:g} s")
         return None
 
+    def accepted(self, end: TaskEnd) -> TaskEnd:
+        """``end``, or a failure when the task ended on its own but missed a bar its
+        ``expect`` requires (a timeout or an abort is failure enough as it is)."""
+        expect = self.task.expect
+        if end.outcome != "success" or expect is None or not expect.required:
+            return end
+        missed = [v for v in self.expectations() if not v["met"]]
+        if not missed:
+            return end
+        shown = ", ".join(
+            f"{v['measure']} ({'nothing measured' if (x := v['value']) is None else f'{x:.3g}'})"
+            for v in missed
+        )
+        return TaskEnd("failure", f"{end.reason}, but missed what it requires: {shown}")
+
     def retry(self, end: TaskEnd) -> bool:
         """Whether the task runs again after ending so: it failed and has retries left."""
         return end.outcome == "failure" and self.attempt <= self.task.retries

@@ -560,7 +560,7 @@ class MissionRun:
                 again = f"restart {self.restarts} " if self.restarts else ""
                 self._relearn(spec.learn, f"{again}attempt {attempt}", attempt=attempt)
             task = self._start_task(index, attempt)
-            end = self._run_task(task, on_step)
+            end = task.accepted(self._run_task(task, on_step))
             self._end_task(task, end)
             retry = task.retry(end)
             back = None if retry else self._restart(index, end)

@@ -194,6 +194,36 @@ def test_a_failed_task_is_retried_from_its_start(write_mission: Any, tmp_path: P
     )
 
 
+def test_a_task_that_misses_what_it_requires_fails_and_is_retried(write_mission: Any) -> None:
+    """``expect: {required: true}``: a task that ends on its own but misses a bar fails, as a
+    timeout does (its retries apply, and then the mission fails); one that meets them all
+    succeeds, and a task without ``required`` only measures."""
+    hold = {"name": "hold", "until": [{"duration": 1.5}], "retries": 1}
+    never = {"min_wall_distance": 2.0, "required": True}  # it starts 0.75 m off the wall
+    path = write_mission([{**LEARN_YAW[0], "until": [{"duration": 3.0}]}, hold | {"expect": never}])
+    result = MissionRun(load_mission(path), RunOptions()).run()
+    assert result.outcome == "failure"
+    tries = result.summary["tasks"][1:]
+    assert [(t["name"], t["attempt"], t["outcome"]) for t in tries] == [
+        ("hold", 1, "failure"),
+        ("hold", 2, "failure"),
+    ]
+    least = tries[0]["min_wall_distance_m"]
+    assert tries[0]["reason"] == (
+        f"ran 1.5 s, but missed what it requires: minimum wall distance > 2 m ({least:.3g})"
+    )
+    assert tries[0]["expect"][0]["met"] is False
+    met = {"mean_reward": {"target_following": {"yaw": -1.0}}, "required": True}
+    path = write_mission([{**LEARN_YAW[0], "until": [{"duration": 3.0}]}, hold | {"expect": met}])
+    result = MissionRun(load_mission(path), RunOptions()).run()
+    assert result.outcome == "success" and result.summary["tasks"][-1]["reason"] == "ran 1.5 s"
+    measured = {k: v for k, v in never.items() if k != "required"}
+    path = write_mission(
+        [{**LEARN_YAW[0], "until": [{"duration": 3.0}]}, hold | {"expect": measured}]
+    )
+    assert MissionRun(load_mission(path), RunOptions()).run().outcome == "success"
+
+
 def test_a_task_records_whether_it_met_what_it_expects(write_mission: Any) -> None:
     """Each bar against the task's own measure; a bar missed does not fail the task."""
     bars = {YAW: -1.0, "target_following.x": 1.0}

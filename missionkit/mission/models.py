@@ -635,7 +635,8 @@ class Expect(StrictModel):
     """What a task should show when it has run: the bars of the experiment it stands for
     (how well a learned policy follows, how far the vehicle keeps off the wall). A run
     records whether each was met; ``missionkit sweep`` counts them over the seeds. They
-    measure the task and do not end it: a task that ran but missed one still succeeds."""
+    measure the task and do not end it: a task that ran but missed one still succeeds,
+    unless they are ``required`` (an acceptance test: missing one fails the task)."""
 
     mean_reward: dict[Name, dict[Dof, Annotated[float, Field(allow_inf_nan=False)]]] = Field(
         {},
@@ -644,6 +645,12 @@ class Expect(StrictModel):
     )
     min_wall_distance: NonNegFloat | None = Field(
         None, description="The vehicle should stay farther than this from the wall (m)."
+    )
+    required: bool = Field(
+        False,
+        description="A task that ends on its own but misses one of these bars fails, as a "
+        "timeout does, so that its retries and on_failure apply (an acceptance test of what "
+        "was learnt). Default: the bars measure the task and do not fail it.",
     )
 
     def mean_rewards(self) -> dict[str, float]:
