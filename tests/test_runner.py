@@ -201,7 +201,9 @@ def test_a_task_that_misses_what_it_requires_fails_and_is_retried(write_mission:
     hold = {"name": "hold", "until": [{"duration": 1.5}], "retries": 1}
     never = {"min_wall_distance": 2.0, "required": True}  # it starts 0.75 m off the wall
     path = write_mission([{**LEARN_YAW[0], "until": [{"duration": 3.0}]}, hold | {"expect": never}])
-    result = MissionRun(load_mission(path), RunOptions()).run()
+    loaded = load_mission(path)
+    assert not [w for w in loaded.warnings if "never fails" in w.message]  # it can fail now
+    result = MissionRun(loaded, RunOptions()).run()
     assert result.outcome == "failure"
     tries = result.summary["tasks"][1:]
     assert [(t["name"], t["attempt"], t["outcome"]) for t in tries] == [
@@ -221,7 +223,9 @@ def test_a_task_that_misses_what_it_requires_fails_and_is_retried(write_mission:
     path = write_mission(
         [{**LEARN_YAW[0], "until": [{"duration": 3.0}]}, hold | {"expect": measured}]
     )
-    assert MissionRun(load_mission(path), RunOptions()).run().outcome == "success"
+    loaded = load_mission(path)
+    assert [w.path for w in loaded.warnings if "never fails" in w.message] == ["tasks.1.retries"]
+    assert MissionRun(loaded, RunOptions()).run().outcome == "success"
 
 
 def test_a_task_records_whether_it_met_what_it_expects(write_mission: Any) -> None:

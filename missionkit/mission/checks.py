@@ -427,16 +427,17 @@ class _Checker:
         self.events(path, task)
 
     def failure_handling(self, path: Path, task: Task) -> None:
-        """What a task says to do when it fails: only a timeout fails a task, only a retry
-        or a restart through the task relearns, and only the DOFs it learns."""
+        """What a task says to do when it fails: only a timeout or a required bar missed
+        fails a task, only a retry or a restart through the task relearns, and only the DOFs
+        it learns."""
         restarted = self.restarted(path)
-        if task.timeout is None:
+        if not task.can_fail():
             for key in ("retries", "on_failure", "relearn"):
                 if key in task.model_fields_set and not (key == "relearn" and restarted):
                     self.warn(
                         (*path, key),
-                        f"task '{task.name}' has no timeout, so it never fails: "
-                        f"'{key}' never applies",
+                        f"task '{task.name}' has no timeout (nor a bar it requires), so it "
+                        f"never fails: '{key}' never applies",
                     )
             runs_again = restarted
         else:
@@ -457,7 +458,7 @@ class _Checker:
         names = self.task_names
         return any(
             isinstance(t.on_failure, RestartFrom)
-            and t.timeout is not None
+            and t.can_fail()
             and t.on_failure.restart_from in names[: index + 1]
             for t in self.m.tasks[index:]
         )

@@ -720,8 +720,14 @@ class Task(StrictModel):
     )
     expect: Expect | None = Field(
         None,
-        description="What the task should show (counted by sweeps; it does not end the task).",
+        description="What the task should show (counted by sweeps; it does not end the task, "
+        "and fails it only when 'required').",
     )
+
+    def can_fail(self) -> bool:
+        """Whether the task can end in failure: by its timeout, or by missing a bar its
+        ``expect`` requires (an abort, such as a collision, stops the mission instead)."""
+        return self.timeout is not None or (self.expect is not None and self.expect.required)
 
     def dof_mode(self, ref: str) -> DofMode:
         """What the sonql DOF ``behavior.dof`` does in this task (greedy unless listed)."""

@@ -1,6 +1,6 @@
 # a task without a timeout never fails, so what it says to do when it fails never applies
-# warn: 23:14: tasks.0.retries: task 'learn_yaw' has no timeout, so it never fails: 'retries' never applies
-# warn: 24:17: tasks.0.on_failure: task 'learn_yaw' has no timeout, so it never fails: 'on_failure' never applies
+# warn: 23:14: tasks.0.retries: task 'learn_yaw' has no timeout (nor a bar it requires), so it never fails: 'retries' never applies
+# warn: 24:17: tasks.0.on_failure: task 'learn_yaw' has no timeout (nor a bar it requires), so it never fails: 'on_failure' never applies
 name: retry_without_timeout
 vehicle: uris
 world:
