@@ -524,7 +524,7 @@ def sweep(
     loaded = _load_or_exit(file, base)
     for d in () if quiet else loaded.warnings:  # it runs all the same
         print_plain(d.format(), err)
-    variants = grid_variants(base, axes) if axes else [Variant(base, {})]
+    variants = grid_variants(base, axes)  # no field varied: the one, as given
     for v in variants if axes else ():  # each loaded now, so that a bad one exits 2 at once
         _load_or_exit(file, v.overrides, context=f" (--vary {_label(v.values)})")
     tasks = [t.name for t in loaded.mission.tasks]
@@ -611,7 +611,8 @@ class Variant(NamedTuple):
 
 def grid_variants(base: list[str], axes: dict[str, list[str]]) -> list[Variant]:
     """Every combination of the values of each field varied (``axes``), the first values
-    first (the baseline), the last field's changing fastest."""
+    first (the baseline), the last field's changing fastest; with none varied, the one
+    variant of the mission as ``base`` gives it."""
     import itertools
 
     paths = list(axes)
@@ -682,8 +683,10 @@ def _grid_doc(
         | {"brief": brief(r, focus), "failed": vdoc["failed"], "poor": vdoc["poor"]}
         for v, d, vdoc, r in zip(variants, dirs, docs, runs, strict=True)
     ]
-    doc["against_first"] = {
-        d.name: [list(row) for row in compare(runs[0], r, focus)] if runs[0] and r else []
+    doc["against_first"] = {  # what differs; None where a side has no run yet
+        d.name: [list(row) for row in compare(runs[0], r, focus, changed_only=True)]
+        if runs[0] and r
+        else None
         for d, r in zip(dirs[1:], runs[1:], strict=True)
     }
     return doc
@@ -840,12 +843,12 @@ def _print_grid(doc: dict[str, Any], target: Path) -> None:
         out.print(f"{i + 1}: {escape(v['dir'])}, {escape(_label(v['values']))}")
     first = variants[0]["dir"]
     for name, rows in doc["against_first"].items():
-        # a count that differs, or seeds that fail on one side only (their sign test)
-        changed = [r for r in rows if r[1] != r[2] or "sign test" in r[4]]
-        same = " the same counts, failing on the same seeds" if rows else " no runs to compare"
+        same = (
+            " no runs to compare" if rows is None else " the same counts, failing on the same seeds"
+        )
         out.print(f"[bold]{escape(name)} (B) against {escape(first)} (A)[/bold]:", end="")
-        out.print(same if not changed else "")
-        for measure, a, b, change, moved in changed:
+        out.print("" if rows else same)
+        for measure, a, b, change, moved in rows or ():
             out.print(f"  {escape(measure)}: {escape(b)} against {escape(a)}, {escape(change)}")
             out.print(f"    {escape(moved)}")
     for v in variants:

@@ -365,9 +365,13 @@ class Bar(NamedTuple):
     def passes(self) -> dict[int, bool]:
         return {seed: met for seed, (_, met) in self.seeds.items()}
 
+    def values(self) -> list[float]:
+        """The values measured (a run that measured nothing has none)."""
+        return [v for v, _ in self.seeds.values() if v is not None]
+
     def row(self) -> tuple[str, str]:
         """The report's row: the value over the runs (median, or least) and the count."""
-        values = [v for v, _ in self.seeds.values() if v is not None]
+        values = self.values()
         if self.dof is None:
             from missionkit.display import fixed
 
@@ -457,15 +461,21 @@ def _count(passed: dict[int, bool]) -> tuple[int, int]:
 
 
 def compare(
-    a: Sequence[dict[str, Any]], b: Sequence[dict[str, Any]], focus: str | None = None
+    a: Sequence[dict[str, Any]],
+    b: Sequence[dict[str, Any]],
+    focus: str | None = None,
+    changed_only: bool = False,
 ) -> list[tuple[str, str, str, str, str]]:
     """(measure, A, B, B - A, seeds) rows of two sweeps (a variant against the shipped
     mission): each count, the difference with its 95% interval and "differs" where that
     excludes 0, and of the seeds both ran, those only B fails and those only A fails
-    (a change that moves failures between seeds shows as both)."""
+    (a change that moves failures between seeds shows as both). ``changed_only``: only
+    the measures some seed passes on one side and not the other."""
     pa, pb = passes(a, focus), passes(b, focus)
     rows = []
     for measure in dict.fromkeys([*pa, *pb]):
+        if changed_only and pa.get(measure) == pb.get(measure):
+            continue
         ka, kb = (_count(p[measure]) if measure in p else None for p in (pa, pb))
         a_shown, b_shown = (share(*k, label="") if k else "-" for k in (ka, kb))
         if ka is None or kb is None:
@@ -539,9 +549,8 @@ def report(runs: Sequence[dict[str, Any]], focus: str | None = None) -> list[tup
         rows += mine.values()
     from missionkit.display import fixed
 
-    walls = [w for r in runs if (w := r["safety"]["min_wall_distance_m"]) is not None]
-    if walls:
-        rows.append(("minimum wall distance", f"{fixed(min(walls), '.3f')} m"))
+    if least := _least_wall(runs):
+        rows.append(("minimum wall distance", least))
     kept_off = {b.task: b.row() for b in bars.values() if b.dof is None}
     if focus not in kept_off and (in_focus := _focus_values(runs, focus, "min_wall_distance_m")):
         rows.append((f"minimum wall distance in {focus}", f"{fixed(min(in_focus), '.3f')} m"))
@@ -556,10 +565,27 @@ def report(runs: Sequence[dict[str, Any]], focus: str | None = None) -> list[tup
             )
         )
     rows.append(("collisions", str(sum(r["safety"]["collisions"] for r in runs))))
-    rtf = [r["real_time_factor"] for r in runs if r.get("real_time_factor")]
-    if rtf:
-        rows.append(("real-time factor (learning on)", f"median {statistics.median(rtf):.0f}x"))
+    if rtf := _median_rtf(runs):
+        rows.append((RTF, f"median {rtf}"))
     return rows
+
+
+#: The report's row of the runs' speed.
+RTF = "real-time factor (learning on)"
+
+
+def _least_wall(runs: Sequence[dict[str, Any]]) -> str | None:
+    """The least wall distance over the runs, shown (None if none measured one)."""
+    from missionkit.display import fixed
+
+    walls = [w for r in runs if (w := r["safety"]["min_wall_distance_m"]) is not None]
+    return f"{fixed(min(walls), '.3f')} m" if walls else None
+
+
+def _median_rtf(runs: Sequence[dict[str, Any]]) -> str | None:
+    """The runs' median real-time factor, shown (None if none has one)."""
+    rtf = [r["real_time_factor"] for r in runs if r.get("real_time_factor")]
+    return f"{statistics.median(rtf):.0f}x" if rtf else None
 
 
 def brief(runs: Sequence[dict[str, Any]], focus: str | None = None) -> dict[str, str]:
@@ -575,19 +601,14 @@ def brief(runs: Sequence[dict[str, Any]], focus: str | None = None) -> dict[str,
         median = f"{statistics.median(conv):.0f}" if conv else "-"
         cells[f"{ref}: median iterations to converge"] = median
     for bar in bars.values():
-        values = [v for v, _ in bar.seeds.values() if v is not None]
-        if bar.dof is not None and values:
+        if bar.dof is not None and (values := bar.values()):
             cells[f"{bar.dof}: median mean reward in {bar.task}"] = (
                 f"{statistics.median(values):.2f}"
             )
-    from missionkit.display import fixed
-
-    walls = [w for r in runs if (w := r["safety"]["min_wall_distance_m"]) is not None]
-    if walls:
-        cells["minimum wall distance"] = f"{fixed(min(walls), '.3f')} m"
-    rtf = [r["real_time_factor"] for r in runs if r.get("real_time_factor")]
-    if rtf:
-        cells["real-time factor (learning on)"] = f"{statistics.median(rtf):.0f}x"
+    if least := _least_wall(runs):
+        cells["minimum wall distance"] = least
+    if rtf := _median_rtf(runs):
+        cells[RTF] = rtf
     return cells
 
 

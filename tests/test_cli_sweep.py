@@ -649,7 +649,7 @@ def test_a_sweep_of_variants_stopped_before_a_run_ended_says_so(tmp_path: Path) 
         variant | {"dir": "variant-1", "brief": {"runs": "0"}},
         variant | {"dir": "variant-2", "brief": {"runs": "0"}, "values": {"a": "2"}},
     ]
-    doc["against_first"] = {"variant-2": []}
+    doc["against_first"] = {"variant-2": None}
     (tmp_path / "report.json").write_text(json.dumps(doc))
     code, shown = invoke("show", tmp_path)
     assert code == 0, shown

@@ -244,6 +244,8 @@ def test_two_sweeps_compared_count_by_count() -> None:
         "runs without a collision": (200, 200),
     }
     rows = {row[0]: row[1:] for row in compare(a, b, "follow")}
+    changed = [row[0] for row in compare(a, b, "follow", changed_only=True)]
+    assert changed == [m for m in rows if m != "runs without a collision"]
     missions = rows["missions that succeed"]
     assert missions[:2] == (share(200, 200, ""), share(160, 200, ""))
     assert missions[2].startswith("-20 pp (") and missions[2].endswith("differs")
