@@ -154,12 +154,14 @@ def sweeps_per_step(spec: models.SonqlDof, period: float) -> int:
 
 def learner_settings(spec: models.SonqlDof, seed: int, period: float) -> SONQLSettings:
     """A DOF's learner settings from its spec and the vehicle's behavior period (imports
-    the learner's module, and with it torch, on first use)."""
+    the learner's module, and with it torch, on first use). The state's names go with
+    them, so that a checkpoint says which inputs its network was trained on."""
     from missionkit.learning.sonql import SONQLSettings
 
     s = spec.sonql
     return SONQLSettings(
         state_dim=len(spec.state),
+        state=tuple(spec.state),
         action_range=(spec.action.range[0], spec.action.range[1]),
         action_resolution=spec.action.resolution,
         alpha=s.alpha,

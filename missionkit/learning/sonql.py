@@ -76,13 +76,16 @@ CHECKPOINT_VERSION = 1
 #: the database, or one per sample, in order (the papers' wording).
 UPDATES = {"batch": sweep, "per_sample": sweep_per_sample}
 
-#: The settings a checkpoint's weights are only meaningful under (SONQL.load with settings).
-_NETWORK_SETTINGS = ("state_dim", "hidden", "action_range")
+#: The settings a checkpoint's weights are only meaningful under (SONQL.load with settings);
+#: one that either side leaves None (``state``: unnamed) is not compared.
+_NETWORK_SETTINGS = ("state_dim", "state", "hidden", "action_range")
 
 
-def _plain(value: Any) -> Any:
-    """Tuples as lists, as a mission file writes them."""
-    return list(value) if isinstance(value, tuple) else value
+def _shown(value: Any) -> str:
+    """Tuples as lists, as a mission file writes them, names unquoted: ``[f_y, df_y]``."""
+    if isinstance(value, tuple):
+        return "[" + ", ".join(str(v) for v in value) + "]"
+    return str(value)
 
 
 # Divergence bound on |Q| in units of the largest possible return max(1, max|r|)/(1-gamma):
@@ -113,6 +116,9 @@ class SONQLSettings:
     whatever the update: a mission's DOF with per-sample updates defaults to 1.
     ``torch_threads``: passed to ``torch.set_num_threads`` on construction (process-wide;
     None leaves torch alone).
+    ``state``: the names of the state variables, in the network's input order (a mission
+    DOF's ``state``), or None for an unnamed state. Part of the network's fit: a checkpoint
+    trained on ``[f_y, df_y]`` fed ``[df_y, f_y]`` would act on swapped inputs.
     """
 
     state_dim: int = 2
@@ -129,10 +135,13 @@ class SONQLSettings:
     update: str = "batch"
     max_abs_weight: float = 1.0e6
     torch_threads: int | None = 1
+    state: tuple[str, ...] | None = None
 
     def __post_init__(self) -> None:
         # Normalize sequences (YAML/JSON give lists) so the dataclass stays hashable.
         object.__setattr__(self, "hidden", tuple(int(h) for h in self.hidden))
+        if self.state is not None:
+            object.__setattr__(self, "state", tuple(str(n) for n in self.state))
         bounds = tuple(float(x) for x in self.action_range)
         if len(bounds) != 2:
             raise ValueError(f"action_range must be (low, high), got {self.action_range!r}")
@@ -141,6 +150,10 @@ class SONQLSettings:
         problems: list[str] = []
         if self.state_dim < 1:
             problems.append(f"state_dim must be >= 1, got {self.state_dim}")
+        if self.state is not None and len(self.state) != self.state_dim:
+            problems.append(
+                f"state must name {self.state_dim} variable(s), got {_shown(self.state)}"
+            )
         if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
             problems.append(f"action_range must be finite with low < high, got {(lo, hi)}")
         if self.action_resolution < 2:
@@ -170,12 +183,17 @@ class SONQLSettings:
 
     def to_dict(self) -> dict[str, Any]:
         """Plain JSON/YAML-friendly values (tuples become lists); ``update`` only when not
-        the batch step, so that such checkpoints still load in versions without it."""
+        the batch step and ``state`` only when named, so that such checkpoints still load
+        in versions without them."""
         d = dataclasses.asdict(self)
         d["action_range"] = list(self.action_range)
         d["hidden"] = list(self.hidden)
         if self.update == "batch":
             del d["update"]
+        if self.state is None:
+            del d["state"]
+        else:
+            d["state"] = list(self.state)
         return d
 
     @classmethod
@@ -503,13 +521,20 @@ class SONQL:
             np.copyto(self._published, flat)
 
     def _checkpoint(self) -> dict[str, Any]:
-        """A consistent snapshot of everything ``load`` needs (published weights)."""
+        """A consistent snapshot of everything ``load`` needs (published weights).
+
+        The state's names are a key of their own beside ``settings``: a missionkit that
+        does not know them ignores that key, where its ``from_dict`` would refuse the
+        unknown setting, so version 1 stays one format both ways."""
+        settings = self.settings.to_dict()
+        names = settings.pop("state", None)
         with self._lock:  # one critical section: weights, samples and counters agree
             db = self.database.state_dict()
             return {
                 "format": CHECKPOINT_FORMAT,
                 "version": CHECKPOINT_VERSION,
-                "settings": self.settings.to_dict(),
+                "settings": settings,
+                "state": names,
                 "weights": self._published_state_dict(),
                 "database": {
                     **db,
@@ -545,12 +570,14 @@ class SONQL:
         """Rebuild a learner from :meth:`save`; continuing it equals continuing the original.
 
         With ``settings`` (a mission's, for a run that starts from earlier weights) the
-        checkpoint must hold the same network (``state_dim``, ``hidden``) over the same
-        ``action_range``; everything else is the new settings': the learning parameters,
-        the action grid's resolution, the seed of the exploration, and the database's size
-        and density (its newest samples are kept). Uses ``torch.load(weights_only=True)``:
-        a checkpoint can hold only tensors and plain values, never code. Raises ValueError
-        for a file that is not a SONQL checkpoint or a network that does not fit.
+        checkpoint must hold the same network (``state_dim``, ``hidden``) of the same
+        inputs (``state``'s names, when both name them: a checkpoint of an older
+        missionkit has none) over the same ``action_range``; everything else is the new
+        settings': the learning parameters, the action grid's resolution, the seed of the
+        exploration, and the database's size and density (its newest samples are kept).
+        Uses ``torch.load(weights_only=True)``: a checkpoint can hold only tensors and plain
+        values, never code. Raises ValueError for a file that is not a SONQL checkpoint or a
+        network that does not fit.
         """
         try:
             obj = torch.load(Path(path), map_location="cpu", weights_only=True)
@@ -572,12 +599,13 @@ class SONQL:
 
     @classmethod
     def _from_checkpoint(cls, obj: Mapping[str, Any], settings: SONQLSettings | None) -> SONQL:
-        saved = SONQLSettings.from_dict(obj["settings"])
+        saved = SONQLSettings.from_dict({**obj["settings"], "state": obj.get("state")})
         if settings is not None:
+            pairs = [(k, getattr(saved, k), getattr(settings, k)) for k in _NETWORK_SETTINGS]
             misfits = [
-                f"{key} {_plain(getattr(saved, key))} (wanted {_plain(getattr(settings, key))})"
-                for key in _NETWORK_SETTINGS
-                if getattr(saved, key) != getattr(settings, key)
+                f"{key} {_shown(have)} (wanted {_shown(want)})"
+                for key, have, want in pairs
+                if have != want and have is not None and want is not None
             ]
             if misfits:
                 raise ValueError("the checkpoint's network does not fit: " + ", ".join(misfits))
