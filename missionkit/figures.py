@@ -44,6 +44,7 @@ from missionkit.telemetry import (
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
     from matplotlib.figure import Figure
+    from matplotlib.lines import Line2D
 
     from missionkit.learning.sonql import SONQL
 
@@ -71,8 +72,17 @@ _NO_DATES: dict[str, dict[str, None]] = {
 }
 
 
+#: The columns every figure reads; a learned DOF's too are :func:`_dof_columns`.
+RUN_COLUMNS = ("t", "task", "x", "y", "z", "target_x", "target_y", "target_z")
+
+
 class NotARun(ValueError):
     """A directory that holds no run of ``missionkit run`` to draw."""
+
+
+class NothingToDraw(ValueError):
+    """Runs that hold nothing the figures asked for can draw: said, rather than an empty
+    directory and exit 0."""
 
 
 class TaskSpan(NamedTuple):
@@ -111,9 +121,13 @@ class RunData:
             columns = read_telemetry(csv_path)
         except (OSError, UnicodeDecodeError, StopIteration) as e:
             raise NotARun(f"{csv_path}: cannot read: {e}") from None
-        if "t" not in columns or "task" not in columns:
-            raise NotARun(f"{csv_path}: not the telemetry of a run of missionkit")
         learned = [c.removesuffix(".mode") for c in columns if c.endswith(".mode")]
+        needed = [*RUN_COLUMNS, *(c for ref in learned for c in _dof_columns(ref))]
+        if missing := [c for c in needed if c not in columns]:
+            raise NotARun(
+                f"{csv_path}: not the telemetry of a run of missionkit (missing "
+                f"{'column' if len(missing) == 1 else 'columns'}: {', '.join(missing)})"
+            )
         return cls(
             path,
             columns,
@@ -129,6 +143,11 @@ class RunData:
     def floats(self, name: str) -> FloatArray:
         """A numeric column; an empty cell (no value that step) is NaN."""
         return np.array([float(v) if v else math.nan for v in self.columns[name]])
+
+    def series(self, name: str, rows: IntArray) -> FloatArray:
+        """Column ``name`` at ``rows``, a NaN between two rows that do not follow each other
+        (a task's passes, another task in between), so that a line breaks there."""
+        return np.insert(self.floats(name)[rows], np.flatnonzero(np.diff(rows) != 1) + 1, np.nan)
 
     def behaviors(self) -> list[str]:
         """The behaviors whose responses the telemetry holds, highest priority first: the
@@ -182,6 +201,18 @@ class RunData:
 
     def label(self) -> str:
         return self.path.name if self.seed is None else f"seed {self.seed}"
+
+
+def _dof_columns(ref: str) -> list[str]:
+    """The columns the figures read of learned DOF ``ref`` (its first state variable at
+    least; the others are counted)."""
+    behavior, _, dof = ref.rpartition(".")
+    return [
+        f"{ref}.s0",
+        *(f"{ref}.{k}" for k in ("reward", "explore", "mean20", "mode")),
+        f"{behavior}.{dof}",
+        f"coordinated.{dof}",
+    ]
 
 
 def sweep_runs(path: Path) -> list[Path] | None:
@@ -252,13 +283,23 @@ def draw_run(run: RunData, out: Path, fmt: str = "png", task: str | None = None)
 
 def draw_convergence(runs: Sequence[RunData], out: Path, fmt: str = "png") -> list[Path]:
     """The convergence figure of each DOF that learned in any of ``runs``, the runs side by
-    side (001 Fig. 12's six trials)."""
-    out.mkdir(parents=True, exist_ok=True)
-    refs = dict.fromkeys(ref for run in runs for ref in run.learned)
-    return [
-        save_figure(convergence_figure(runs, ref), out / f"convergence_{ref}.{fmt}")
-        for ref in refs
+    side (001 Fig. 12's six trials). NothingToDraw, and no ``out`` made, if no DOF learned
+    in any: that is the only figure of several runs."""
+    refs = [
+        ref
+        for ref in dict.fromkeys(ref for run in runs for ref in run.learned)
         if any(ref in run.learned and learning_curve(run, ref).size for run in runs)
+    ]
+    if not refs:
+        which = "its one run" if len(runs) == 1 else f"these {len(runs)} runs"  # a sweep's
+        raise NothingToDraw(
+            "several runs, or a sweep's, draw only the convergence of each DOF they learned, "
+            f"and {which} learned none (no learning iteration); `missionkit plot RUN` draws "
+            "one run's trajectory and time series"
+        )
+    out.mkdir(parents=True, exist_ok=True)
+    return [
+        save_figure(convergence_figure(runs, ref), out / f"convergence_{ref}.{fmt}") for ref in refs
     ]
 
 
@@ -286,10 +327,10 @@ def trajectory_figure(run: RunData, task: str | None = None) -> Figure:
         stop = min(s.stop + 1, len(run))  # joined to the next task's first point
         label = None if s.name in named else s.name
         named.add(s.name)
-        ax.plot(y[s.start : stop], x[s.start : stop], color=colors[s.name], lw=1.4, label=label)
+        _line(ax, y[s.start : stop], x[s.start : stop], color=colors[s.name], lw=1.4, label=label)
     if rows.size:
-        tx, ty = run.floats("target_x")[rows], run.floats("target_y")[rows]
-        ax.plot(ty, tx, "--", color="0.35", lw=1.0, label="target")
+        tx, ty = run.series("target_x", rows), run.series("target_y", rows)
+        _line(ax, ty, tx, "--", color="0.35", lw=1.0, label="target")
         ax.plot(ty[0], tx[0], "*", color="0.35", ms=9, label="target start")  # a still one too
         ax.plot(y[rows[0]], x[rows[0]], "o", color="black", ms=6, label="vehicle start")
         ax.plot(y[rows[-1]], x[rows[-1]], "s", color="black", ms=6, label="vehicle end")
@@ -307,9 +348,9 @@ def trajectory_figure(run: RunData, task: str | None = None) -> Figure:
 
 def _depth_panel(ax: Axes, run: RunData, rows: IntArray) -> None:
     """The vehicle's and the target's depth over time, down as in the water."""
-    t = run.floats("t")[rows]
-    ax.plot(t, run.floats("z")[rows], lw=1.2, color="black", label="vehicle")
-    ax.plot(t, run.floats("target_z")[rows], "--", lw=1.0, color="0.35", label="target")
+    t = run.series("t", rows)
+    _line(ax, t, run.series("z", rows), lw=1.2, color="black", label="vehicle")
+    _line(ax, t, run.series("target_z", rows), "--", lw=1.0, color="0.35", label="target")
     depth = lookup(run.mission, "world", "tank", "depth")
     if isinstance(depth, int | float):
         ax.set_ylim(float(depth), 0.0)
@@ -328,13 +369,13 @@ def learning_figure(run: RunData, ref: str, task: str | None = None) -> Figure:
     from matplotlib.figure import Figure
 
     rows = run.rows_of(task)
-    t = run.floats("t")[rows]
+    t = run.series("t", rows)
     fig = Figure(figsize=(9.0, 8.5), layout="constrained")
     axes = fig.subplots(4, 1, sharex=True, height_ratios=[1, 1, 0.6, 1])
     _state_panel(axes[0], run, ref, rows, t)
     _action_panel(axes[1], run, ref, rows, t)
     for name in run.behaviors():
-        axes[2].plot(t, run.floats(f"{name}.activation")[rows], lw=1.0, label=name)
+        _line(axes[2], t, run.series(f"{name}.activation", rows), lw=1.0, label=name)
     axes[2].set_ylabel("activation")
     axes[2].set_ylim(-0.05, 1.05)
     _reward_panel(axes[3], run, ref, rows, t)
@@ -353,38 +394,49 @@ def _state_panel(ax: Axes, run: RunData, ref: str, rows: IntArray, t: FloatArray
             ax.axhspan(lo, hi, color=_REWARD_COLORS.get(r, "0.6"), alpha=0.18, lw=0)
     # a state read from the camera is no state while the target is out of view: a gap
     unseen = (
-        run.floats("target_seen")[rows] == 0
+        run.series("target_seen", rows) == 0
         if "target_seen" in run.columns and TARGET_VARIABLES.intersection(names)
-        else np.zeros(rows.size, dtype=bool)
+        else np.zeros(t.size, dtype=bool)
     )
     for i, name in enumerate(names):
-        values = run.floats(f"{ref}.s{i}")[rows]
-        ax.plot(t, np.where(unseen, np.nan, values), lw=1.0, label=name)
+        values = run.series(f"{ref}.s{i}", rows)
+        _line(ax, t, np.where(unseen, np.nan, values), lw=1.0, label=name)
     ax.set_ylabel("state")
 
 
 def _action_panel(ax: Axes, run: RunData, ref: str, rows: IntArray, t: FloatArray) -> None:
     """The behavior's proposed action and the coordinated one, exploratory steps marked."""
     behavior, _, dof = ref.rpartition(".")
-    proposed = run.floats(f"{behavior}.{dof}")[rows]
-    ax.plot(t, proposed, lw=1.0, label=f"{behavior} action")
-    ax.plot(
-        t, run.floats(f"coordinated.{dof}")[rows], lw=1.0, alpha=0.8, label="coordinated action"
-    )
-    explored = np.array([v == "1" for v in run.columns[f"{ref}.explore"]])[rows]
+    proposed = run.series(f"{behavior}.{dof}", rows)
+    _line(ax, t, proposed, lw=1.0, label=f"{behavior} action")
+    coordinated = run.series(f"coordinated.{dof}", rows)
+    _line(ax, t, coordinated, lw=1.0, alpha=0.8, label="coordinated action")
+    explored = run.series(f"{ref}.explore", rows) == 1
     if explored.any():
         ax.plot(t[explored], proposed[explored], ".", ms=3, color="black", label="exploratory")
     ax.set_ylabel(f"{dof} action")
 
 
 def _reward_panel(ax: Axes, run: RunData, ref: str, rows: IntArray, t: FloatArray) -> None:
-    """Each reward, their mean over the last 20 and the convergence threshold."""
-    rewards = run.floats(f"{ref}.reward")[rows]
+    """Each reward, their mean over the last 20 and the convergence threshold; steps with
+    no reward (the DOF took no sample) say so."""
+    rewards = run.series(f"{ref}.reward", rows)
     ax.plot(t, rewards, ".", ms=2, color="0.4", label="reward")
-    ax.plot(t, run.floats(f"{ref}.mean20")[rows], lw=1.2, label="mean of the last 20")
+    _line(ax, t, run.series(f"{ref}.mean20", rows), lw=1.2, label="mean of the last 20")
     ax.axhline(CONVERGENCE_THRESHOLD, ls=":", color="black", lw=0.8)
-    if np.isfinite(rewards).any():  # the papers' -1..1 at least, so that all 1s is not a blur
-        ax.set_ylim(min(-1.05, np.nanmin(rewards)), max(1.05, np.nanmax(rewards)))
+    got = rewards[np.isfinite(rewards)]
+    # the papers' -1..1 at least: all 1s is not a blur, nor no reward the threshold close up
+    ax.set_ylim(min(-1.05, float(got.min(initial=0.0))), max(1.05, float(got.max(initial=0.0))))
+    if not got.size:
+        ax.text(
+            0.5,
+            0.5,
+            "no reward in these steps",
+            transform=ax.transAxes,
+            ha="center",
+            va="center",
+            color="0.4",
+        )
     ax.set_ylabel("reward")
     ax.set_xlabel("time (s)")
 
@@ -517,19 +569,46 @@ def _draw_tank(ax: Axes, mission: dict[str, Any]) -> None:
         return
 
 
+def _line(ax: Axes, x: FloatArray, y: FloatArray, fmt: str = "-", **kw: Any) -> Line2D:
+    """``ax.plot`` of a line that breaks at NaN, with a dot of its color at each point it
+    leaves alone between two breaks (a frame seen between unseen ones, a pass of one step),
+    which a line alone would not draw."""
+    (line,) = ax.plot(x, y, fmt, **kw)
+    drawn = np.isfinite(x) & np.isfinite(y)
+    joined = np.zeros_like(drawn)
+    joined[1:] |= drawn[:-1]
+    joined[:-1] |= drawn[1:]
+    alone = drawn & ~joined
+    if alone.any():
+        size = (3.0 * line.get_linewidth()) ** 2
+        ax.scatter(
+            x[alone],
+            y[alone],
+            s=size,
+            color=line.get_color(),
+            alpha=line.get_alpha(),
+            linewidths=0,
+            zorder=line.get_zorder(),
+        )
+    return line
+
+
 def _legend(ax: Axes) -> None:
-    """A legend beside the axes, where it hides no data."""
-    ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize="small")
+    """A legend beside the axes, where it hides no data; none on axes that drew nothing
+    named (a run stopped at its first step), which would be an empty box."""
+    if ax.get_legend_handles_labels()[0]:
+        ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize="small")
 
 
 def _shade_tasks(axes: Sequence[Axes], run: RunData, task: str | None) -> None:
-    """Each task's time in the background, alternately shaded, named above the first axes."""
+    """Each task's time in the background, alternately shaded, named above the first axes;
+    with ``task``, each of its passes shaded (other tasks ran between them)."""
     t = run.floats("t")
     spans = [s for s in run.tasks() if task is None or s.name == task]
     for k, s in enumerate(spans):
         t0 = t[s.start - 1] if s.start else 0.0
         t1 = t[s.stop - 1]
-        if k % 2 == 0:
+        if k % 2 == 0 or task is not None:
             for ax in axes:
                 ax.axvspan(t0, t1, color="0.92", lw=0, zorder=0)
         axes[0].text(

@@ -5,16 +5,19 @@ from __future__ import annotations
 
 import json
 import shutil
+import warnings
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import pytest
+from matplotlib.colors import to_hex
 from test_cli_run import invoke, summary
 
 from missionkit.figures import (
     CURVE_WINDOW,
     POLICY_GRID,
+    RUN_COLUMNS,
     RunData,
     converged_at,
     convergence_figure,
@@ -293,3 +296,127 @@ def test_a_vehicle_that_changes_depth_gets_its_depths_below(run_dir: Path) -> No
     assert np.array_equal(lines["vehicle"].get_ydata(), run.floats("z"))
     assert np.array_equal(lines["target"].get_ydata(), run.floats("target_z"))
     assert depth.get_ylim() == (1.2, 0.0)  # the tank's depth, down
+
+
+@pytest.mark.parametrize(
+    ("header", "missing"),
+    [
+        ("t,task,x", "missing columns: y, z, target_x, target_y, target_z"),
+        ("telemetry without one", f"missing column: {YAW}.mean20"),
+    ],
+)
+def test_plot_of_a_telemetry_missing_columns_names_them_and_exits_2(
+    run_dir: Path, tmp_path: Path, header: str, missing: str
+) -> None:
+    damaged = tmp_path / "damaged"
+    shutil.copytree(run_dir, damaged, ignore=shutil.ignore_patterns("figures"))
+    csv = damaged / "telemetry.csv"
+    if header.startswith("t,"):
+        csv.write_text(f"{header}\n1,2,3\n", encoding="utf-8")
+    else:  # a learned DOF's column gone, the run's others all there
+        lines = [row.split(",") for row in csv.read_text(encoding="utf-8").splitlines()]
+        gone = lines[0].index(f"{YAW}.mean20")
+        csv.write_text("".join(",".join(r[:gone] + r[gone + 1 :]) + "\n" for r in lines))
+    code, output = invoke("plot", damaged)
+    assert code == 2
+    assert f"{csv}: not the telemetry of a run of missionkit ({missing})" in output
+    assert not (damaged / "figures").exists()  # refused before drawing anything
+
+
+def test_several_runs_that_learned_nothing_say_so_and_exit_2(
+    make_mission: Any, tmp_path: Path
+) -> None:
+    hold = tmp_path / "hold"
+    code, output = invoke("run", make_mission(tmp_path, [TASKS[2]]), "--out", hold, "--quiet")
+    assert code == 0, output
+    assert RunData.read(hold).learned  # sonql DOFs in the telemetry, but no iteration
+    code, output = invoke("plot", hold, hold, "--out", tmp_path / "figs")
+    assert code == 2
+    text = " ".join(output.split())
+    assert "the runs: cannot draw: several runs, or a sweep's, draw only the convergence" in text
+    assert "these 2 runs learned none (no learning iteration)" in text
+    assert not (tmp_path / "figs").exists()
+
+
+def test_a_run_stopped_at_once_is_drawn_without_empty_legends(
+    run_dir: Path, tmp_path: Path
+) -> None:
+    empty = tmp_path / "empty"
+    shutil.copytree(run_dir, empty, ignore=shutil.ignore_patterns("figures", "weights"))
+    header = (run_dir / "telemetry.csv").read_text(encoding="utf-8").splitlines()[0]
+    (empty / "telemetry.csv").write_text(header + "\n", encoding="utf-8")
+    run = RunData.read(empty)
+    assert len(run) == 0 and set(RUN_COLUMNS) <= set(run.columns)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # matplotlib warns of a legend with nothing in it
+        trajectory = trajectory_figure(run)
+        state, _, _, reward = learning_figure(run, X).axes
+        code, output = invoke("plot", empty)
+    assert code == 0, output
+    assert trajectory.axes[0].get_legend() is None  # nothing was drawn, nothing named
+    assert state.get_legend() is not None  # its variables named, if without values
+    # no reward at all: the papers' -1..1 and a word, not the threshold close up
+    assert reward.get_ylim() == (-1.05, 1.05)
+    assert [text.get_text() for text in reward.texts] == ["no reward in these steps"]
+
+
+#: The yaw learned a little, then a check that cannot succeed and sends the mission back
+#: to it twice: each task has three passes, the other's between.
+PASSES = [
+    {"name": "learn_yaw", "learn": [YAW], "idle": [X], "until": [{"duration": 3.0}]},
+    {
+        "name": "check",
+        "until": [{"wall_distance_below": 0.05}],
+        "timeout": 1.5,
+        "on_failure": {"restart_from": "learn_yaw", "times": 2},
+    },
+]
+
+
+def test_a_task_run_several_times_is_drawn_pass_by_pass(make_mission: Any, tmp_path: Path) -> None:
+    out = tmp_path / "run"
+    code, output = invoke("run", make_mission(tmp_path, PASSES), "--out", out, "--quiet")
+    assert code == 1, output  # the check fails every time
+    run = RunData.read(out)
+    passes = [s for s in run.tasks() if s.name == "check"]
+    assert len(passes) == 3
+    rows = run.rows_of("check")
+    t_of = run.floats("t")
+    t = t_of[rows]
+    # a frame seen alone between unseen ones, in the second pass
+    second = slice(passes[1].start, passes[1].stop)
+    alone = passes[1].start + 2
+    run.columns["target_seen"][second] = ["0"] * (second.stop - second.start)
+    run.columns["target_seen"][alone] = "1"
+    run.columns[f"{YAW}.reward"] = [""] * len(run)  # and no reward in the task
+    state, action, active, reward = learning_figure(run, YAW, "check").axes
+    for line in [*state.lines, *action.lines, *active.lines, reward.lines[1]]:
+        x = np.asarray(line.get_xdata(), dtype=float)
+        # a break (NaN) where each pass ends and the next begins, the passes' rows between
+        assert np.isnan(x).sum() == 2, line.get_label()
+        assert np.array_equal(x[~np.isnan(x)], t)
+        breaks = np.flatnonzero(np.isnan(x))
+        assert list(breaks) == [
+            passes[0].stop - passes[0].start,
+            len(x) - (passes[2].stop - passes[2].start) - 1,
+        ]
+    activation = np.asarray(active.lines[0].get_ydata(), dtype=float)
+    assert np.array_equal(
+        activation[~np.isnan(activation)], run.floats("wall_avoidance.activation")[rows]
+    )
+    # the frame seen alone: a dot of each state variable's color, where a line draws nothing
+    assert len(state.collections) == len(state.lines) == 2
+    for i, (line, dots) in enumerate(zip(state.lines, state.collections, strict=True)):
+        at = np.asarray(dots.get_offsets())
+        in_second = at[(at[:, 0] >= t_of[second.start]) & (at[:, 0] < t_of[second.stop])]
+        assert in_second.tolist() == [[t_of[alone], run.floats(f"{YAW}.s{i}")[alone]]]
+        color = np.asarray(dots.get_facecolor())[0]
+        assert to_hex(tuple(color)) == to_hex(line.get_color())
+    # each pass shaded: other tasks ran in the gaps
+    assert len(active.patches) == 3
+    assert reward.get_ylim() == (-1.05, 1.05)
+    assert [text.get_text() for text in reward.texts] == ["no reward in these steps"]
+    target = {line.get_label(): line for line in trajectory_figure(run, "check").axes[0].lines}
+    assert np.isnan(np.asarray(target["target"].get_xdata(), dtype=float)).sum() == 2
+    code, output = invoke("plot", out, "--task", "check", "--out", tmp_path / "figs")
+    assert code == 0, output
