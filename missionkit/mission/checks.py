@@ -31,6 +31,7 @@ from missionkit.mission.models import (
     IntervalRegion,
     Mission,
     NavigationBehavior,
+    RandomWalkMotion,
     RecoveryBehavior,
     RepulsionBehavior,
     RestartFrom,
@@ -233,6 +234,15 @@ class _Checker:
                 f"it controls {', '.join(self.p.dofs)}",
             )
 
+    def heave(self, path: Path, consequence: str, error: bool = False) -> None:
+        """A heave command while ``world.hold_depth`` holds the depth: the depth controller
+        drives heave, and every behavior's z is ignored."""
+        hold = self.m.world.hold_depth
+        if hold is None or "z" not in self.p.dofs:
+            return
+        message = f"world.hold_depth keeps the vehicle at {_g(hold)} m whatever z says: "
+        (self.add if error else self.warn)(path, message + consequence)
+
     def variable(self, name: str, path: Path) -> None:
         if name in self.variables:
             return
@@ -277,6 +287,7 @@ class _Checker:
             self.goal((*path, *at), what, point, tolerance)
         if isinstance(spec, RecoveryBehavior) and spec.heave_amplitude > 0:
             self.controlled("z", (*path, "heave_amplitude"))
+            self.heave((*path, "heave_amplitude"), "its vertical sweep does nothing")
         if isinstance(spec, RepulsionBehavior):
             if spec.vertical:
                 self.controlled("z", (*path, "vertical"))
@@ -298,6 +309,13 @@ class _Checker:
             for dof, learned in spec.dofs.items():
                 self.controlled(dof, (*path, "dofs", dof))
                 self.sonql_dof((*path, "dofs", dof), learned)
+            if "z" in spec.dofs:
+                self.heave(
+                    (*path, "dofs", "z"),
+                    "a learned z never acts, so it never learns: remove world.hold_depth or "
+                    "this DOF",
+                    error=True,
+                )
             self.sees_target(path, spec)
 
     def sees_target(self, path: Path, spec: SonqlBehavior) -> None:
@@ -403,13 +421,19 @@ class _Checker:
         self.failure_handling(path, task)
         if task.behaviors is not None:
             for j, name in enumerate(task.behaviors):
-                if self.declared(name, (*path, "behaviors", j)) and name not in self.m.priority:
+                if name in task.behaviors[:j]:
+                    self.add((*path, "behaviors", j), f"'{name}' is already in this list")
+                elif self.declared(name, (*path, "behaviors", j)) and name not in self.m.priority:
                     self.add(
                         (*path, "behaviors", j), f"'{name}' has no priority: add it to priority"
                     )
         listed_in: dict[str, str] = {}  # DOF ref -> the first mode list naming it
         for key in ("learn", "adapt", "idle"):
-            for j, ref in enumerate(getattr(task, key)):
+            refs = getattr(task, key)
+            for j, ref in enumerate(refs):
+                if ref in refs[:j]:
+                    self.add((*path, key, j), f"'{ref}' is already in this list")
+                    continue
                 if self.dof_ref(ref, (*path, key, j)) and key != "idle":
                     self.active_in(task, ref, (*path, key, j))
                 other = listed_in.setdefault(ref, key)
@@ -521,10 +545,10 @@ class _Checker:
             return
         bars = task.expect.mean_rewards()
         if not bars and task.expect.min_wall_distance is None:
+            focus = ", yet a sweep focuses on it" if self.m.focus_task() == task.name else ""
             self.warn(
                 (*path, "expect"),
-                "it expects nothing, yet a sweep focuses on it: give it 'mean_reward' or "
-                "'min_wall_distance'",
+                f"it expects nothing{focus}: give it 'mean_reward' or 'min_wall_distance'",
             )
         for ref, bar in bars.items():
             at = (*path, "expect", "mean_reward", *ref.split("."))
@@ -557,7 +581,7 @@ class _Checker:
                     "the event never happens",
                 )
             if isinstance(event, TeleopEvent):
-                self.teleop((*path, "events", j, "teleoperate"), event.teleoperate)
+                self.teleop((*path, "events", j, "teleoperate"), event.teleoperate, task)
             elif isinstance(event, TargetMotionEvent):
                 self.motion((*path, "events", j, "target_motion"), event.target_motion)
 
@@ -627,11 +651,24 @@ class _Checker:
                 f"needs {what}, more than the task's timeout of {_g(timeout)} s: it can never hold",
             )
 
-    def teleop(self, path: Path, command: TeleopCommand) -> None:
+    def teleop(self, path: Path, command: TeleopCommand, task: Task | None = None) -> None:
+        """An operator command: its DOFs, and a teleoperation behavior to carry it (in
+        ``task``, for a task's event)."""
         for dof in command.action:
             self.controlled(dof, (*path, "action", dof))
-        if not any(isinstance(b, TeleoperationBehavior) for b in self.m.behaviors.values()):
+        if command.action.get("z"):
+            self.heave((*path, "action", "z"), "the command's z does nothing")
+        carriers = [n for n, b in self.m.behaviors.items() if isinstance(b, TeleoperationBehavior)]
+        if not carriers:
             self.add(path, "no behavior of type teleoperation carries this command: declare one")
+        elif task is not None and not any(
+            _runs(task, n) and n in self.m.priority for n in carriers
+        ):
+            self.add(
+                path,
+                f"no teleoperation behavior runs in this task ({', '.join(carriers)} is not "
+                "among its behaviors): add it there, or the command is never carried out",
+            )
 
     # ----------------------------------------------------------------- world
 
@@ -690,6 +727,15 @@ class _Checker:
                         f"the target can never be {_g(far)} m from the vehicle: in this tank "
                         f"it is at most {_g(self.span())} m from the vehicle's center",
                     )
+        elif isinstance(motion, RandomWalkMotion):
+            half = self.half_width()
+            if motion.margin >= 0.9 * half:  # the walk would keep to its center: clamped
+                self.add(
+                    (*path, "margin"),
+                    f"must be less than {_g(0.9 * half)} m, 0.9 of the {_g(half)} m from this "
+                    f"tank's center to its wall (got {_g(motion.margin)}): the walk keeps this "
+                    "far from the wall",
+                )
         elif isinstance(motion, WaypointMotion):
             for k, point in enumerate(motion.points):
                 self.inside((*path, "points", k), "the way-point", point)
