@@ -11,9 +11,10 @@ from __future__ import annotations
 import contextlib
 import io
 import json
+import os
 import shlex
 import sys
-from collections.abc import Callable, Collection, Generator, Iterator
+from collections.abc import Callable, Collection, Generator, Iterable, Iterator, Mapping, Sequence
 from enum import StrEnum
 from pathlib import Path
 from typing import TYPE_CHECKING, Annotated, Any, NamedTuple
@@ -22,10 +23,13 @@ import typer
 from rich.console import Console
 from rich.markup import escape
 
+from missionkit.mission.base import plural
 from missionkit.mission.errors import Diagnostic, MissionInvalid
 
 if TYPE_CHECKING:
     from pydantic import BaseModel
+
+    from missionkit.mission.loader import Override
 
 #: Invalid input: a bad file, a bad option (click's usage-error code too).
 EXIT_INVALID = 2
@@ -62,9 +66,21 @@ def _main(
     """Declarative missions for behavior-based AUV control with online-learned behaviors."""
 
 
+class _Console(Console):
+    """A console whose reader may go away (``missionkit run ... | head``): from then on its
+    output is dropped, and the command carries on to its end and its own exit code. Rich's
+    own exits 1 at once, which in a run is a crash and in this CLI means a task failed."""
+
+    def on_broken_pipe(self) -> None:
+        self.quiet = True
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, self.file.fileno())
+        os.close(devnull)
+
+
 # File names and messages are user text: no emoji codes, no highlighting, no wrapping.
-out = Console(soft_wrap=True, highlight=False, emoji=False)
-err = Console(stderr=True, soft_wrap=True, highlight=False, emoji=False)
+out = _Console(soft_wrap=True, highlight=False, emoji=False)
+err = _Console(stderr=True, soft_wrap=True, highlight=False, emoji=False)
 
 
 class Format(StrEnum):
@@ -102,7 +118,12 @@ SetOption = Annotated[
 
 def print_plain(line: str, console: Console = out) -> None:
     """A line exactly as given (diagnostics, JSON): rich would read markup into it."""
-    print(line, file=console.file)
+    if console.quiet:
+        return
+    try:
+        print(line, file=console.file, flush=True)
+    except BrokenPipeError:
+        console.on_broken_pipe()
 
 
 @app.command()
@@ -137,12 +158,12 @@ def validate(
             if isinstance(loaded, VehicleProfile):
                 kind = "profile"
                 what = (
-                    f"vehicle profile '{loaded.name}' ({_count(len(loaded.dofs), 'DOF')}, "
-                    f"{_count(len(loaded.thrusters), 'thruster')})"
+                    f"vehicle profile '{loaded.name}' ({plural(len(loaded.dofs), 'DOF')}, "
+                    f"{plural(len(loaded.thrusters), 'thruster')})"
                 )
             else:
                 m = loaded.mission
-                what = f"({_count(len(m.behaviors), 'behavior')}, {_count(len(m.tasks), 'task')})"
+                what = f"({plural(len(m.behaviors), 'behavior')}, {plural(len(m.tasks), 'task')})"
                 warnings = list(loaded.warnings)
             diagnostics: list[Diagnostic] = []
         except MissionInvalid as e:
@@ -165,11 +186,11 @@ def validate(
         for d in diagnostics or warnings:
             print_plain(d.format())
         if diagnostics:
-            err.print(f"[red]✗[/red] {escape(file)}: {_count(len(diagnostics), 'problem')}")
+            err.print(f"[red]✗[/red] {escape(file)}: {plural(len(diagnostics), 'problem')}")
         elif strict and warnings:
-            err.print(f"[red]✗[/red] {escape(file)}: {_count(len(warnings), 'warning')} (--strict)")
+            err.print(f"[red]✗[/red] {escape(file)}: {plural(len(warnings), 'warning')} (--strict)")
         else:
-            note = f", {_count(len(warnings), 'warning')}" if warnings else ""
+            note = f", {plural(len(warnings), 'warning')}" if warnings else ""
             out.print(f"[green]✓[/green] {escape(file)}: valid {escape(what)}{note}")
     if output_format is Format.json:
         print_plain(json.dumps(results, indent=2))
@@ -190,10 +211,6 @@ def _expand_dirs(files: list[str]) -> list[str]:
             found = []
         out += [str(p) for p in found] or [file]
     return out
-
-
-def _count(n: int, noun: str) -> str:
-    return f"{n} {noun}{'s' * (n != 1)}"
 
 
 def mission_schema(profile: bool = False) -> dict[str, Any]:
@@ -226,15 +243,32 @@ def schema(
     ] = False,
 ) -> None:
     """Print the JSON Schema of a mission file (for editors and other tools)."""
+    from missionkit.atomic import write_atomic
+
     text = schema_text(profile)
     if out_file is None:
-        sys.stdout.write(text)
+        print_plain(text.removesuffix("\n"))
         return
+    if not _is_schema_or_absent(out_file):
+        print_plain(f"{out_file}: exists and is not a JSON Schema: not overwritten", err)
+        raise typer.Exit(EXIT_INVALID)
     try:
-        out_file.write_text(text, encoding="utf-8")
+        write_atomic(out_file, text.encode("utf-8"))
     except OSError as e:
         print_plain(f"{out_file}: cannot write: {_why(e)}", err)
         raise typer.Exit(EXIT_INVALID) from None
+
+
+def _is_schema_or_absent(path: Path) -> bool:
+    """Whether writing a schema to ``path`` loses nothing: no file there, or a JSON Schema
+    (one written before, to be brought up to date)."""
+    try:
+        data = json.loads(path.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        return True
+    except (OSError, UnicodeDecodeError, ValueError):  # a directory, another kind of file
+        return False
+    return isinstance(data, dict) and "$schema" in data
 
 
 def _plugin_specs() -> dict[str, Any]:
@@ -258,7 +292,10 @@ class TreeFormat(StrEnum):
 
 
 def _load_or_exit(
-    file: str, overrides: list[str] | None = None, trained: Collection[str] = (), context: str = ""
+    file: str,
+    overrides: Sequence[str | Override] | None = None,
+    trained: Collection[str] = (),
+    context: str = "",
 ) -> Any:
     """The validated mission, or its diagnostics on stderr and exit 2 (never a traceback):
     the output of the command that wanted it (a tree's dot file) stays clean. ``context``
@@ -271,7 +308,7 @@ def _load_or_exit(
     except MissionInvalid as e:
         for d in e.diagnostics:
             print_plain(d.format(), err)
-        problems = _count(len(e.diagnostics), "problem")
+        problems = plural(len(e.diagnostics), "problem")
         err.print(f"[red]✗[/red] {escape(file)}: {problems}{escape(context)}")
     except OSError as e:
         print_plain(f"{file}:1:1: cannot read: {_why(e)}", err)
@@ -510,8 +547,8 @@ def sweep(
             metavar="PATH=V1,V2",
             help="Also sweep these values of a field, each a variant run on the same seeds "
             "(repeatable: every combination), e.g. tasks.1.timeout=300,1200; the first "
-            "values are the baseline the others are compared with. Each variant's sweep is "
-            "DIR/variant-N.",
+            "values are the baseline the others are compared with. A field also given by "
+            "--set takes the varied values. Each variant's sweep is DIR/variant-N.",
         ),
     ] = None,
 ) -> None:
@@ -525,8 +562,11 @@ def sweep(
     for d in () if quiet else loaded.warnings:  # it runs all the same
         print_plain(d.format(), err)
     variants = grid_variants(base, axes)  # no field varied: the one, as given
+    from missionkit.mission.loader import Override
+
     for v in variants if axes else ():  # each loaded now, so that a bad one exits 2 at once
-        _load_or_exit(file, v.overrides, context=f" (--vary {_label(v.values)})")
+        varied = [Override(f"{p}={x}", "--vary", axes[p][x]) for p, x in v.values.items()]
+        _load_or_exit(file, [*base, *varied], context=f" (--vary {_label(v.values)})")
     tasks = [t.name for t in loaded.mission.tasks]
     focus = loaded.mission.focus_task() if focus is None else focus
     if focus not in tasks:
@@ -563,7 +603,12 @@ def sweep(
             print_plain(f"--backend {backend.value}: {e}", err)
             raise typer.Exit(EXIT_INVALID) from None
         interrupt.disarm()  # the runs are over: another signal does not cut their report short
-        what = {"mission": loaded.mission.name, "file": file, "overrides": base, "vary": axes}
+        what = {
+            "mission": loaded.mission.name,
+            "file": file,
+            "overrides": base,
+            "vary": {p: list(vs) for p, vs in axes.items()},
+        }
         what |= {"backend": backend.value, "focus": focus, "interrupted": stopped == INTERRUPTED}
         what["stopped"] = stopped
         doc = _write_reports(what, variants, dirs, runs)
@@ -580,9 +625,9 @@ def sweep(
 
 def _sweep_options(
     seeds_text: str, vary: list[str] | None, address: str | None, backend: Backend
-) -> tuple[list[int], dict[str, list[str]]]:
-    """The seeds and the fields varied (path -> values) a sweep's options give, or exit 2
-    saying which option is wrong."""
+) -> tuple[list[int], dict[str, dict[str, int]]]:
+    """The seeds and the fields varied (path -> each value and its column in the option) a
+    sweep's options give, or exit 2 saying which option is wrong."""
     try:
         seeds = parse_seeds(seeds_text)
     except ValueError as e:
@@ -592,6 +637,8 @@ def _sweep_options(
         axes = dict(parse_vary(text) for text in vary or ())
         if len(axes) < len(vary or ()):
             raise ValueError("a field varied twice: give its values in one --vary")
+        if "seed" in axes:
+            raise ValueError("seed: each run's seed is one of --seeds, which varies it")
     except ValueError as e:
         print_plain(f"--vary: {e}", err)
         raise typer.Exit(EXIT_INVALID) from None
@@ -609,7 +656,7 @@ class Variant(NamedTuple):
     values: dict[str, str]
 
 
-def grid_variants(base: list[str], axes: dict[str, list[str]]) -> list[Variant]:
+def grid_variants(base: list[str], axes: Mapping[str, Iterable[str]]) -> list[Variant]:
     """Every combination of the values of each field varied (``axes``), the first values
     first (the baseline), the last field's changing fastest; with none varied, the one
     variant of the mission as ``base`` gives it."""
@@ -621,13 +668,14 @@ def grid_variants(base: list[str], axes: dict[str, list[str]]) -> list[Variant]:
     return [Variant([*base, *(f"{p}={v}" for p, v in c.items())], c) for c in chosen]
 
 
-def parse_vary(text: str) -> tuple[str, list[str]]:
-    """'PATH=V1,V2' as (PATH, [V1, V2]) (ValueError if malformed); commas inside brackets,
-    braces or quotes belong to their value, as in a YAML flow value: ``a=[1, 2],[3, 4]``."""
+def parse_vary(text: str) -> tuple[str, dict[str, int]]:
+    """'PATH=V1,V2' as (PATH, {V1: its column, V2: ...}) (ValueError if malformed); commas
+    inside brackets, braces or quotes belong to their value, as in a YAML flow value:
+    ``a=[1, 2],[3, 4]``. A value's 1-based column in ``text`` places its diagnostics."""
     path, eq, rest = text.partition("=")
     if not eq or not path.strip():
         raise ValueError(f"'{text}' is not PATH=V1,V2 (a field's path, its values)")
-    values, depth, quote, start = [], 0, "", 0
+    pieces, depth, quote, start = [], 0, "", 0
     for i, c in enumerate(rest):
         if quote:
             quote = "" if c == quote else quote
@@ -638,13 +686,14 @@ def parse_vary(text: str) -> tuple[str, list[str]]:
         elif c in "]}":
             depth -= 1
         elif c == "," and depth == 0:
-            values.append(rest[start:i])
+            pieces.append((start, rest[start:i]))
             start = i + 1
-    values.append(rest[start:])
-    values = [v.strip() for v in values]
+    pieces.append((start, rest[start:]))
+    first = len(path) + 2  # the column of rest's first character
+    values = {p.strip(): first + at + len(p) - len(p.lstrip()) for at, p in pieces}
     if any(not v for v in values):
         raise ValueError(f"'{text}': an empty value (values are separated by commas)")
-    if len(set(values)) < len(values):
+    if len(values) < len(pieces):
         raise ValueError(f"'{text}': a value given twice")
     return path.strip(), values
 
@@ -818,7 +867,7 @@ def _print_sweep(doc: dict[str, Any], target: Path) -> None:
     where its summaries are."""
     seeds = doc["seeds"]
     stopped = doc.get("stopped", INTERRUPTED if doc["interrupted"] else None)  # older reports
-    span = f"{len(seeds)} seeds" + (f" ({stopped})" if stopped else "")
+    span = plural(len(seeds), "seed") + (f" ({stopped})" if stopped else "")
     table = _report_table(f"{doc['mission']}: {span}", ["value"])
     for measure, value in doc["report"].items():
         table.add_row(escape(measure), escape(value))
@@ -834,7 +883,7 @@ def _print_grid(doc: dict[str, Any], target: Path) -> None:
     variants = doc["variants"]
     stopped = f" ({doc['stopped']})" if doc["stopped"] else ""
     seeds = max(v["seeds"] for v in variants)
-    title = f"{doc['mission']}: {len(variants)} variants, {_count(seeds, 'seed')}{stopped}"
+    title = f"{doc['mission']}: {len(variants)} variants, {plural(seeds, 'seed')}{stopped}"
     table = _report_table(title, [str(i + 1) for i in range(len(variants))])
     for m in dict.fromkeys(m for v in variants for m in v["brief"]):
         table.add_row(escape(m), *(escape(v["brief"].get(m, "-")) for v in variants))
@@ -896,7 +945,7 @@ def _print_to_look_at(doc: dict[str, Any], file: str, focus: str) -> None:
         more = ", ..." if len(low) > 8 else ""
         if ":" not in measure:  # a report from before `expect`: keyed by the DOF
             measure = task_measure(mean_reward_measure(measure, GOOD_MEAN_REWARD), focus)
-        out.print(f"not met: {escape(measure)}, in {_count(len(low), 'run')}: seeds {worst}{more}")
+        out.print(f"not met: {escape(measure)}, in {plural(len(low), 'run')}: seeds {worst}{more}")
         out.print(f"  the worst: {replay(low[0][0])}")
 
 
@@ -1190,9 +1239,8 @@ def _print_policies(run_dir: Path) -> None:
 
     mission = read_mission_data(run_dir / "mission.yaml")
     files = sorted((run_dir / "weights").glob("*.pt"))
-    if not files:
+    if not files:  # a note: the summary still follows
         print_plain(f"{run_dir / 'weights'}: no checkpoints: the run learned nothing", err)
-        raise typer.Exit(EXIT_INVALID)
     for f in files:
         try:
             learner = SONQL.load(f)

@@ -211,7 +211,8 @@ def summary_table(summary: dict[str, Any]) -> Group:
         learn.add_row(
             ref,
             ("not converged" if conv is None else f"{conv} it.")
-            + (f" (relearned {d['relearned']}x)" if d.get("relearned") else ""),
+            + (f" (relearned {d['relearned']}x)" if d.get("relearned") else "")
+            + "".join(f"\ndiverged at {e['t']:.1f} s" for e in d.get("divergences", ())),
             f"{d['learning_iterations']} it.",
             f"{adapted} it." if adapted else "-",
             number(d["final_mean_reward"]),

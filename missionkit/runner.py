@@ -139,6 +139,9 @@ class _DofRecord:
     #: that does not run its behavior starts its window empty)
     last_mean: float = math.nan
     background_error: str | None = None  # its learning thread's crash (realtime mode)
+    #: each time its learner diverged (sim time, why): a relearn that starts it over clears
+    #: the learner's own flag, and the summary must still say it happened
+    divergences: list[tuple[float, str]] = field(default_factory=list)
 
 
 _NOBODY: frozenset[str] = frozenset()
@@ -604,7 +607,9 @@ class MissionRun:
             if facts.new_collisions:
                 self._event("collision", count=facts.new_collisions, total=self.collisions)
             for ref in self.layer.newly_diverged():
-                self._event("divergence", dof=ref, reason=self.layer.divergence_reason(ref))
+                reason = self.layer.divergence_reason(ref) or ""
+                self.records[ref].divergences.append((round(self.t, 6), reason))
+                self._event("divergence", dof=ref, reason=reason)
             if self.options.realtime:
                 self._learner_errors()
             if self.dir is not None and row is not None:
@@ -658,6 +663,7 @@ class MissionRun:
                 "relearned": rec.relearned,
                 "final_mean_reward": None if math.isnan(final) else round(final, 4),
                 "diverged": self.layer.divergence_reason(ref),
+                "divergences": [{"t": t, "reason": why} for t, why in rec.divergences],
             }
             if rec.background_error is not None:
                 learning[ref]["learner_error"] = rec.background_error

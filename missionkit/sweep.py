@@ -22,6 +22,7 @@ from concurrent.futures.process import BrokenProcessPool
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, NamedTuple
 
+from missionkit.mission.base import plural
 from missionkit.mission.models import (
     CONVERGENCE_THRESHOLD,
     CONVERGENCE_WINDOW,
@@ -521,14 +522,18 @@ def report(runs: Sequence[dict[str, Any]], focus: str | None = None) -> list[tup
     bars = expected(runs, focus)
     c = {m: _count(p) for m, p in _passes(runs, bars).items()}
     rows = [("missions that succeed", share(*c["missions that succeed"]))]
-    ended = collections.Counter(
-        f"{t['name']} ({t['outcome']})"
-        for r in runs
-        for t in r["tasks"]
-        if t["outcome"] != "success"
-    )
-    if ended:
-        failed = ", ".join(f"{k}: {v}" for k, v in sorted(ended.items()))
+    in_runs: collections.Counter[tuple[str, str]] = collections.Counter()
+    attempts: collections.Counter[tuple[str, str]] = collections.Counter()
+    for r in runs:
+        ended = _not_succeeded(r)
+        in_runs.update(ended.keys())
+        attempts.update(ended)
+    if in_runs:
+        failed = ", ".join(
+            f"{name} ({outcome}): {plural(v, 'run')}"
+            + (f" ({attempts[name, outcome]} attempts)" if attempts[name, outcome] > v else "")
+            for (name, outcome), v in sorted(in_runs.items())
+        )
         rows.append(("tasks that did not succeed", failed))
     restarted = sorted(r["seed"] for r in runs if r.get("restarts"))
     if restarted:  # their learning was done again: the counts below are of the new learners
@@ -566,12 +571,17 @@ def report(runs: Sequence[dict[str, Any]], focus: str | None = None) -> list[tup
         )
     rows.append(("collisions", str(sum(r["safety"]["collisions"] for r in runs))))
     if rtf := _median_rtf(runs):
-        rows.append((RTF, f"median {rtf}"))
+        rows.append((_rtf_label(runs), f"median {rtf}"))
     return rows
 
 
-#: The report's row of the runs' speed.
+#: The report's row of the runs' speed, with learning on (what the papers' 500x is of).
 RTF = "real-time factor (learning on)"
+
+
+def _rtf_label(runs: Sequence[dict[str, Any]]) -> str:
+    """The speed row's name: of a mission that learns, it says learning was on."""
+    return RTF if any(r.get("learning") for r in runs) else "real-time factor"
 
 
 def _least_wall(runs: Sequence[dict[str, Any]]) -> str | None:
@@ -608,7 +618,7 @@ def brief(runs: Sequence[dict[str, Any]], focus: str | None = None) -> dict[str,
     if least := _least_wall(runs):
         cells["minimum wall distance"] = least
     if rtf := _median_rtf(runs):
-        cells[RTF] = rtf
+        cells[_rtf_label(runs)] = rtf
     return cells
 
 
@@ -622,13 +632,22 @@ def _focus_values(runs: Sequence[dict[str, Any]], focus: str | None, key: str) -
     ]
 
 
+def _not_succeeded(run: dict[str, Any]) -> collections.Counter[tuple[str, str]]:
+    """(task, outcome) -> how many of the run's attempts and passes of the task ended so."""
+    return collections.Counter(
+        (t["name"], t["outcome"]) for t in run["tasks"] if t["outcome"] != "success"
+    )
+
+
 def failed(runs: Sequence[dict[str, Any]]) -> list[str]:
     """One line per run that did not succeed, naming the tasks that did not: what to look
     at first."""
     lines = []
     for r in runs:
         if r["outcome"] != "success":
-            bad = [f"{t['name']} {t['outcome']}" for t in r["tasks"] if t["outcome"] != "success"]
+            bad = [
+                f"{t} {o}" + (f" x{v}" if v > 1 else "") for (t, o), v in _not_succeeded(r).items()
+            ]
             error = f"; {r['error']}" if "error" in r else ""
             lines.append(f"seed {r['seed']}: {r['outcome']} ({', '.join(bad)}{error})")
     return lines

@@ -323,8 +323,35 @@ def test_show_policy_tells_what_each_learned_dof_does(write_mission: Any, tmp_pa
     assert code == 2 and "target_following.x.pt: not a SONQL checkpoint" in output
     for f in (out / "weights").glob("*.pt"):
         f.unlink()
-    code, output = invoke("show", out, "--policy")
-    assert code == 2 and "no checkpoints" in output
+    code, output = invoke("show", out, "--policy")  # said, and the summary follows
+    assert code == 0 and "no checkpoints: the run learned nothing" in output
+    assert invoke("show", out)[1] in output
+
+
+def test_a_run_whose_reader_goes_away_runs_on_to_its_end(
+    write_mission: Any, tmp_path: Path
+) -> None:
+    """``missionkit run ... | head -1``: once the pipe is gone its output is dropped, and the
+    run, whose files are what it is for, ends as it would have (rich's own console exits 1
+    at the first write, which was a crash of the run)."""
+    hold = {"idle": ["target_following.yaw", "target_following.x"]}
+    path = write_mission(
+        [
+            {"name": "first", **hold, "until": [{"duration": 0.6}]},
+            {"name": "second", **hold, "until": [{"duration": 1.2}]},  # ends after the close
+        ]
+    )
+    out = tmp_path / "run"
+    args = [sys.executable, "-m", "missionkit", "run", str(path), "--out", str(out), "--realtime"]
+    proc = subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    assert proc.stdout is not None and proc.stderr is not None
+    assert b"first: success" in proc.stdout.readline()
+    proc.stdout.close()  # as head does once it has its line
+    stderr = proc.stderr.read()
+    assert proc.wait(timeout=60) == 0, stderr.decode()
+    assert b"Traceback" not in stderr and b"Exception ignored" not in stderr
+    s = summary(out)
+    assert s["outcome"] == "success" and [t["name"] for t in s["tasks"]] == ["first", "second"]
 
 
 def test_the_policy_view_reads_a_state_outside_the_cameras_coding_across_its_samples() -> None:
@@ -386,6 +413,35 @@ def test_show_says_what_a_path_is_instead_of_a_run(tmp_path: Path, make: str, me
     code, output = invoke("show", path)
     assert code == 2 and "Traceback" not in output
     assert " ".join(output.split()).startswith(message.format(p=path)), output
+
+
+def test_a_divergence_stays_in_the_summary_after_a_relearn(
+    write_mission: Any, tmp_path: Path
+) -> None:
+    """The learner that diverged is replaced by a fresh one, whose flag is down: the summary
+    still says when and why each divergence happened, and the end table shows it."""
+    yaw = "behaviors.target_following.dofs.yaw.sonql"
+    unstable = ("alpha=1", "gamma=0.99", "sweeps_per_step=1000", "update=per_sample")
+    sets = [a for v in unstable for a in ("--set", f"{yaw}.{v}")]
+    task = {
+        "name": "learn_yaw",
+        "learn": ["target_following.yaw"],
+        "idle": ["target_following.x"],
+        "until": [{"converged": "target_following.yaw"}],
+        "timeout": 8,
+        "retries": 1,
+        "relearn": True,
+    }
+    out = tmp_path / "run"
+    code, shown = invoke("run", write_mission([task]), "--out", out, *sets)
+    assert code == 1, shown
+    d = summary(out)["learning"]["target_following.yaw"]
+    logged = [e for e in events(out) if e["event"] == "divergence"]
+    assert d["relearned"] == 1 and len(logged) >= 1, logged
+    assert d["divergences"] == [{"t": e["t"], "reason": e["reason"]} for e in logged]
+    assert all(e["reason"] for e in logged)
+    flat = " ".join(shown.split())
+    assert all(f"diverged at {e['t']:.1f} s" in flat for e in logged)
 
 
 def test_the_summary_table_says_how_long_each_dof_learned_and_adapted() -> None:

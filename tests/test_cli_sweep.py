@@ -18,6 +18,7 @@ from test_cli_run import interrupt, invoke, session_processes
 from typer.testing import CliRunner
 
 from missionkit.cli import app, parse_seeds, parse_vary
+from missionkit.mission.base import plural
 from missionkit.sweep import run_seed, share, task_mean
 
 WALL_FIELDS = ("wall_time_s", "real_time_factor")
@@ -141,7 +142,8 @@ def test_failing_seeds_exit_1_and_say_how_to_run_them_again(
         assert f"seed {seed}: failure (learn_yaw failure)" in output
         replay = f"missionkit run {path} --seed {seed} --set tasks.0.timeout=6.9"
         assert replay in output
-    assert "learn_yaw (failure): 2" in output
+    report = json.loads((out / "report.json").read_text())["report"]
+    assert report["tasks that did not succeed"] == "learn_yaw (failure): 2 runs"
     # `show` of the sweep's directory shows it again
     code, shown = invoke("show", out)
     assert code == 0
@@ -252,12 +254,12 @@ def test_a_worker_killed_stops_the_sweep_with_the_runs_done_kept(
     assert doc["interrupted"] is False and doc["stopped"] == "a worker process died"
     assert doc["seeds"] == [r["seed"] for r in lines(out / "summaries.jsonl")]
     code, shown = invoke("show", out)
-    assert code == 0 and f"{len(doc['seeds'])} seeds (a worker process died)" in shown
+    assert code == 0 and f"{plural(len(doc['seeds']), 'seed')} (a worker process died)" in shown
     # a report from before `stopped` says what its `interrupted` says
     old = {k: v for k, v in doc.items() if k != "stopped"} | {"interrupted": True}
     (out / "report.json").write_text(json.dumps(old))
     code, shown = invoke("show", out)
-    assert code == 0 and f"{len(doc['seeds'])} seeds (interrupted)" in shown
+    assert code == 0 and f"{plural(len(doc['seeds']), 'seed')} (interrupted)" in shown
 
 
 def test_a_sweep_shows_the_missions_warnings(write_mission: Any, tmp_path: Path) -> None:
@@ -503,17 +505,19 @@ def test_a_signal_stops_a_ray_sweep_and_its_ray(
 @pytest.mark.parametrize(
     ("text", "parsed"),
     [
-        ("tasks.0.timeout=30,60", ("tasks.0.timeout", ["30", "60"])),
-        (" seed = 1 , 2 ", ("seed", ["1", "2"])),
+        ("tasks.0.timeout=30,60", ("tasks.0.timeout", {"30": 17, "60": 20})),
+        (" seed = 1 , 2 ", ("seed", {"1": 9, "2": 13})),
         ("world.vehicle.position=[-1.5, 0, 0.6],[-1, 0, 0.6]", None),
-        ("a={x: 1, y: 2},{x: 3}", ("a", ["{x: 1, y: 2}", "{x: 3}"])),
-        ("a='1,2',\"3,4\",5", ("a", ["'1,2'", '"3,4"', "5"])),
+        ("a={x: 1, y: 2},{x: 3}", ("a", {"{x: 1, y: 2}": 3, "{x: 3}": 16})),
+        ("a='1,2',\"3,4\",5", ("a", {"'1,2'": 3, '"3,4"': 9, "5": 15})),
     ],
 )
-def test_a_varied_field_is_a_path_and_values(text: str, parsed: Any) -> None:
+def test_a_varied_field_is_a_path_and_values_at_their_columns(text: str, parsed: Any) -> None:
     if parsed is None:
-        parsed = ("world.vehicle.position", ["[-1.5, 0, 0.6]", "[-1, 0, 0.6]"])
+        parsed = ("world.vehicle.position", {"[-1.5, 0, 0.6]": 24, "[-1, 0, 0.6]": 39})
     assert parse_vary(text) == parsed
+    for value, col in parsed[1].items():
+        assert text[col - 1 :].startswith(value)
 
 
 @pytest.mark.parametrize("text", ["a", "=1,2", "a=", "a=1,,2", "a=1,", "a=1,1"])
@@ -607,10 +611,14 @@ def test_a_sweep_of_variants_keeps_each_variants_runs(write_mission: Any, tmp_pa
         ),
         (
             ["tasks.1.timeout=10,-1"],
-            "--set:1:17: tasks.1.timeout: must be > 0 (got -1)\n"
+            "--vary:1:20: tasks.1.timeout: must be > 0 (got -1)\n"
             "✗ {path}: 1 problem (--vary tasks.1.timeout=-1)",
         ),
-        (["tasks.1.untill=1,2"], "tasks.1.untill: unknown key 'untill' (did you mean 'until'?)"),
+        (
+            ["tasks.1.untill=1,2"],
+            "--vary:1:9: tasks.1.untill: unknown key 'untill' (did you mean 'until'?)",
+        ),
+        (["seed=1,2"], "--vary: seed: each run's seed is one of --seeds, which varies it"),
     ],
 )
 def test_a_bad_variant_exits_2_before_any_run(

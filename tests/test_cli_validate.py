@@ -182,6 +182,22 @@ def test_a_profile_file_is_validated_as_a_profile(tmp_path: Path) -> None:
         f"{mine}:{line}:9: physics.mass: must be > 0 (got -1)",
         "--set:1:17: behavior_period: expected a number, got the string 'fast'",
     ]
+    # A mission's field set on it: still a profile, told the field is not one of its own.
+    code, out, _ = run("validate", str(PROFILES[1]), "--set", "world.hold_depth=0.5")
+    assert code == 2
+    assert out.splitlines() == ["--set:1:1: world: unknown key 'world'"]
+
+
+def test_schema_out_never_overwrites_what_is_not_a_schema(tmp_path: Path) -> None:
+    mission = tmp_path / "mine.yaml"
+    mission.write_text(SHIPPED[0].read_text(encoding="utf-8"), encoding="utf-8")
+    code, _, err = run("schema", "--out", str(mission))
+    assert code == 2 and err == f"{mission}: exists and is not a JSON Schema: not overwritten\n"
+    assert mission.read_text(encoding="utf-8") == SHIPPED[0].read_text(encoding="utf-8")
+    old = tmp_path / "s.json"  # a schema written before is brought up to date
+    old.write_text('{"$schema": "https://json-schema.org/draft/2020-12/schema"}')
+    code, _, _ = run("schema", "--out", str(old))
+    assert code == 0 and old.read_text(encoding="utf-8") == schema_text()
 
 
 def test_a_profile_whose_thrusters_cannot_drive_a_dof() -> None:

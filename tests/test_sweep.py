@@ -279,8 +279,23 @@ def test_the_report_names_the_runs_a_failure_restarted() -> None:
         runs[s]["tasks"].insert(0, {"name": "learn", "outcome": "failure", "restart_from": "a"})
     rows = dict(report(runs, "follow"))
     assert rows["runs restarted (on_failure: restart_from)"] == "2 (1, 4)"
-    assert rows["tasks that did not succeed"] == "learn (failure): 2"
+    assert rows["tasks that did not succeed"] == "learn (failure): 2 runs"
     assert "runs restarted (on_failure: restart_from)" not in dict(report(runs[:1], "follow"))
+
+
+def test_a_task_that_failed_again_and_again_counts_once_a_run() -> None:
+    """The row counts runs, as every other row does; its attempts are said beside them."""
+    runs = [_summary(s, False, 100, 0.9) for s in range(3)]
+    retried = {"name": "learn", "outcome": "failure"}
+    runs[0]["tasks"][:0] = [dict(retried) for _ in range(9)]
+    runs[2]["tasks"].insert(0, dict(retried))
+    rows = dict(report(runs, "follow"))
+    assert rows["tasks that did not succeed"] == "learn (failure): 2 runs (10 attempts)"
+    assert failed(runs) == [
+        "seed 0: failure (learn failure x9)",
+        "seed 1: failure ()",
+        "seed 2: failure (learn failure)",
+    ]
 
 
 def _expecting(seed: int, x: float | None, wall: float) -> dict[str, Any]:
@@ -349,3 +364,14 @@ def test_runs_that_expect_nothing_are_held_to_07_in_the_focus_task() -> None:
     assert rows["f.x: mean reward in follow"] == f"median 0.75, >= 0.7 in {share(2, 3)}"
     assert rows["minimum wall distance"] == "0.500 m"
     assert expected(runs) == {}  # and no bar without a focus
+
+
+def test_the_speed_of_runs_that_learn_nothing_is_not_said_to_be_with_learning_on() -> None:
+    runs = [_summary(s, True, 100, 0.9) | {"real_time_factor": 800.0} for s in range(2)]
+    assert dict(report(runs, "follow"))["real-time factor (learning on)"] == "median 800x"
+    for r in runs:
+        r["learning"] = {}
+    rows = dict(report(runs, "follow"))
+    assert rows["real-time factor"] == "median 800x"
+    assert "real-time factor (learning on)" not in rows
+    assert brief(runs, "follow")["real-time factor"] == "800x"

@@ -65,6 +65,11 @@ class Problem:
     warning: bool = False
 
 
+def plural(n: int, noun: str) -> str:
+    """``n`` and ``noun``, an -s added unless ``n`` is 1: "1 seed", "2 seeds"."""
+    return f"{n} {noun}{'s' * (n != 1)}"
+
+
 def did_you_mean(name: str, candidates: Iterable[str]) -> str:
     """A " (did you mean 'x'?)" suffix for a misspelt name, or ''."""
     close = difflib.get_close_matches(name, list(candidates), n=1, cutoff=0.6)

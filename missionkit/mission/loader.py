@@ -45,6 +45,17 @@ M = TypeVar("M", bound=BaseModel)
 #: The file name diagnostics about ``--set`` options carry.
 OVERRIDE_FILE = "--set"
 
+
+class Override(NamedTuple):
+    """A ``PATH=VALUE`` override and where it was given, for its diagnostics: the option
+    (``--set``, or ``--vary`` for one value of a parameter sweep) and the column at which
+    its value starts in what was typed (None: right after the ``=``)."""
+
+    text: str
+    option: str = OVERRIDE_FILE
+    value_col: int | None = None
+
+
 #: The name under which a run directory keeps the mission's own vehicle profile file.
 RUN_PROFILE_FILE = "vehicle.yaml"
 
@@ -88,20 +99,21 @@ class LoadedMission:
 
 def load_mission(
     path: str | FsPath,
-    overrides: Sequence[str] = (),
+    overrides: Sequence[str | Override] = (),
     extra_behaviors: Mapping[str, type[BaseModel]] = types.MappingProxyType({}),
     trained: Collection[str] = (),
 ) -> LoadedMission:
     """Load, override, validate and cross-check the mission file at ``path``.
 
-    ``overrides``: ``dotted.path=value`` strings (the CLI's ``--set``), applied before
-    validation. ``extra_behaviors``: behavior ``type`` name -> spec model from plugins.
+    ``overrides``: ``dotted.path=value`` strings (the CLI's ``--set``), or
+    :class:`Override` saying where one was given, applied before validation.
+    ``extra_behaviors``: behavior ``type`` name -> spec model from plugins.
     ``trained``: the learned DOFs (``behavior.dof``) a run starts from checkpoints, which
     need no task to learn them. Raises :class:`MissionInvalid` with every error found; the
     warnings are the result's ``warnings``.
     """
     parsed = _parsed(path, overrides)
-    if is_profile_data(parsed.data):
+    if parsed.profile:
         raise MissionInvalid(
             [
                 Diagnostic(
@@ -119,7 +131,7 @@ def load_mission(
 
 def load_file(
     path: str | FsPath,
-    overrides: Sequence[str] = (),
+    overrides: Sequence[str | Override] = (),
     extra_behaviors: Mapping[str, type[BaseModel]] = types.MappingProxyType({}),
 ) -> LoadedMission | VehicleProfile:
     """A mission file as :func:`load_mission` loads it, or a vehicle profile file (one whose
@@ -127,7 +139,7 @@ def load_file(
     file is read once. Raises :class:`MissionInvalid` with every problem found
     (:class:`ProfileInvalid` for a profile file)."""
     parsed = _parsed(path, overrides)
-    if not is_profile_data(parsed.data):
+    if not parsed.profile:
         return _mission(path, parsed, extra_behaviors, ())
     profile, diagnostics = _profile_from(parsed)
     if diagnostics or profile is None:
@@ -251,9 +263,13 @@ def _at(source: SourceMap, problem: Problem) -> Diagnostic:
 
 def _ordered(diagnostics: Iterable[Diagnostic], main_file: str) -> list[Diagnostic]:
     """Unique diagnostics, the mission file's first, then ``--set``'s, then others', by place."""
-    rank = {main_file: 0, OVERRIDE_FILE: 1}
     unique = dict.fromkeys(diagnostics)
-    return sorted(unique, key=lambda d: (rank.get(d.file, 2), d.file, d.line, d.col))
+    return sorted(unique, key=lambda d: (_rank(d.file, main_file), d.file, d.line, d.col))
+
+
+def _rank(file: str, main_file: str) -> int:
+    """The mission file's diagnostics first, then the options', then other files'."""
+    return 0 if file == main_file else 1 if file.startswith("--") else 2
 
 
 def _yaml_text(data: Mapping[str, Any]) -> str:
@@ -268,18 +284,22 @@ class _Parsed(NamedTuple):
     data: dict[str, Any]
     source: SourceMap
     diagnostics: list[Diagnostic]  # the overrides' own problems
+    #: Whether the file, as written, is a vehicle profile's (an override cannot change it).
+    profile: bool
 
 
-def _parsed(path: str | FsPath, overrides: Sequence[str]) -> _Parsed:
+def _parsed(path: str | FsPath, overrides: Sequence[str | Override]) -> _Parsed:
     """The text, data and marks of the file, with the overrides applied, and their problems."""
     text, data, source = parse_file(FsPath(path), str(path))
+    profile = is_profile_data(data)
     diagnostics: list[Diagnostic] = []
     for option in overrides:
         try:
-            diagnostics += _apply_override(data, source, _parse_override(option))
+            given = option if isinstance(option, Override) else Override(option)
+            diagnostics += _apply_override(data, source, _parse_override(given))
         except MissionInvalid as e:
             diagnostics += e.diagnostics
-    return _Parsed(text, data, source, diagnostics)
+    return _Parsed(text, data, source, diagnostics, profile)
 
 
 def _load_profile(
@@ -316,15 +336,25 @@ def _load_profile(
         return None, here(unknown), None
     if not fs_path.is_file():  # a directory, a pipe that would never end
         return None, here(f"{fs_path} is not a profile file (not a regular file)"), None
-    return _profile_file(fs_path)
+    return _profile_file(fs_path, named_at=at)
 
 
-def _profile_file(path: str | FsPath) -> tuple[VehicleProfile | None, list[Diagnostic], str | None]:
-    """The profile in the file at ``path``, its problems, and the file's text."""
+def _profile_file(
+    path: str | FsPath, named_at: Mark | None = None
+) -> tuple[VehicleProfile | None, list[Diagnostic], str | None]:
+    """The profile in the file at ``path``, its problems, and the file's text (a mission
+    file instead is one problem, at ``named_at``, the mission's ``vehicle`` naming it)."""
     try:
         parsed = _parsed(path, ())
     except MissionInvalid as e:
         return None, e.diagnostics, None
+    if named_at is not None and MISSION_ONLY_KEYS.intersection(parsed.data):
+        message = "this file is a mission, not a vehicle profile: name a profile file here"
+        return (
+            None,
+            [Diagnostic(named_at.file, named_at.line, named_at.col, "vehicle", message)],
+            None,
+        )
     return (*_profile_from(parsed), parsed.text)
 
 
@@ -342,6 +372,7 @@ def _profile_from(parsed: _Parsed) -> tuple[VehicleProfile | None, list[Diagnost
 
 @dataclass(frozen=True)
 class _Override:
+    option: str
     path: tuple[str, ...]
     cols: tuple[int, ...]  # 1-based column of each path segment in the option text
     value: Any
@@ -352,11 +383,12 @@ _INDEXED = re.compile(r"([^\[\]]+)((?:\[-?\d+\])+)")  # tasks[1][0]: a name, the
 _INDEX = re.compile(r"\[(-?\d+)\]")
 
 
-def _parse_override(text: str) -> _Override:
+def _parse_override(given: Override) -> _Override:
+    text, option = given.text, given.option
     if "=" not in text:
         example = "tasks.0.timeout=30 or tasks[0].timeout=30"
         message = f"expected PATH=VALUE (e.g. {example}), got {text!r}"
-        raise MissionInvalid(_fail(1, (), message))
+        raise MissionInvalid(_fail(option, 1, (), message))
     path_text, value_text = text.split("=", 1)
     segments: list[str] = []
     cols: list[int] = []
@@ -365,7 +397,9 @@ def _parse_override(text: str) -> _Override:
         segment = raw.strip()
         start = col + len(raw) - len(raw.lstrip())
         if not segment:
-            raise MissionInvalid(_fail(col, (path_text,), f"empty name in the path '{path_text}'"))
+            raise MissionInvalid(
+                _fail(option, col, (path_text,), f"empty name in the path '{path_text}'")
+            )
         # tasks[1] is tasks.1, as a diagnostic's path would be written in Python
         indexed = _INDEXED.fullmatch(segment)
         if indexed:
@@ -381,14 +415,13 @@ def _parse_override(text: str) -> _Override:
             cols.append(start)
         col += len(raw) + 1
     try:
-        value, source = parse_text(
-            value_text, OVERRIDE_FILE, document=False, col_offset=len(path_text) + 1
-        )
+        offset = len(path_text) + 1 if given.value_col is None else given.value_col - 1
+        value, source = parse_text(value_text, option, document=False, col_offset=offset)
     except MissionInvalid as e:  # the value is not YAML: say which field it was for
         raise MissionInvalid(
             [dataclasses.replace(d, path=".".join(segments)) for d in e.diagnostics]
         ) from None
-    return _Override(tuple(segments), tuple(cols), value, source)
+    return _Override(option, tuple(segments), tuple(cols), value, source)
 
 
 def _apply_override(data: dict[str, Any], source: SourceMap, ov: _Override) -> list[Diagnostic]:
@@ -404,18 +437,18 @@ def _apply_override(data: dict[str, Any], source: SourceMap, ov: _Override) -> l
         key: str | int = segment
         if isinstance(node, list):
             if not _is_index(segment) or int(segment) >= len(node):
-                return _fail(col, (*done, segment), f"{_list_where(done, node)}, got '{segment}'")
+                where = f"{_list_where(done, node)}, got '{segment}'"
+                return _fail(ov.option, col, (*done, segment), where)
             key = int(segment)
         elif isinstance(node, dict):
             if segment not in node and _is_index(segment) and int(segment) in node:
                 key = int(segment)
         else:
             where = dotted(done) or "the mission"
-            return _fail(
-                col, (*done, segment), f"cannot set '{segment}': {where} is not a mapping or a list"
-            )
+            message = f"cannot set '{segment}': {where} is not a mapping or a list"
+            return _fail(ov.option, col, (*done, segment), message)
         here: Path = (*done, key)
-        mark = Mark(OVERRIDE_FILE, 1, col)
+        mark = Mark(ov.option, 1, col)
         if i == len(ov.path) - 1:
             node[key] = ov.value
             source.graft(here, ov.source, mark)
@@ -425,6 +458,7 @@ def _apply_override(data: dict[str, Any], source: SourceMap, ov: _Override) -> l
                 names = [str(k) for k in node]
                 hint = did_you_mean(str(key), names) or f" (it declares {', '.join(names)})"
                 return _fail(
+                    ov.option,
                     col,
                     here,
                     f"the mission declares no behavior '{key}'{hint}: --set changes a "
@@ -447,8 +481,8 @@ def _list_where(path: Path, items: list[Any]) -> str:
     return f"{dotted(path)} is a list of {len(items)}: expected an index 0..{len(items) - 1}"
 
 
-def _fail(col: int, path: Path, message: str) -> list[Diagnostic]:
-    return [Diagnostic(OVERRIDE_FILE, 1, col, dotted(path), message)]
+def _fail(option: str, col: int, path: Path, message: str) -> list[Diagnostic]:
+    return [Diagnostic(option, 1, col, dotted(path), message)]
 
 
 # --------------------------------------------------------------------------- pydantic errors
