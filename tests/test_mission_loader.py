@@ -305,9 +305,27 @@ def test_yaml_features_anchors_merges_and_numbers() -> None:
         ("a: !!int abc\n", 1, 4, "a", "'abc' is not a valid !!int"),
         ("x: " + "[" * 200 + "]" * 200 + "\n", 1, 103, "", "nested more than 100 levels deep"),
         ("a:\n\tb: 1\n", 2, 1, "", "(indent with spaces, not tabs)"),
+        ("a:\tb\n", 1, 3, "", "cannot start any token (a space, not a tab)"),
+        (
+            "a:\n  b: [1]\n   c: 2\n",
+            3,
+            4,
+            "",
+            "this line is indented to no mapping's keys: the mapping at line 2 has its keys "
+            "at column 3",
+        ),
+        (
+            "a:\n  b: 1\n   c: 2\n",
+            3,
+            5,
+            "",
+            "a ':' inside a value (this line indented deeper than the keys above it, or a "
+            "value holding ': ', to be quoted)",
+        ),
         ("a: 1\n---\nb: 2\n", 2, 1, "", "found another document"),
         ("? [a]\n: 1\n", 1, 3, "", "a mapping key must be a plain value, not a list"),
         ("a: '\x01'\n", 1, 5, "", "control character 0x0001"),
+        ("a: \udcff\n", 1, 4, "", "byte 0xff is not UTF-8 text"),  # from a command line
         ("a:\n  <<: 5\n", 2, 7, "a", "'<<' merges mappings only"),
         ("a: *nope\n", 1, 4, "", "found undefined alias 'nope'"),
     ],

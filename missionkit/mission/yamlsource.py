@@ -310,6 +310,38 @@ class _Builder:
 _INVALID = object()
 
 
+def _syntax_message(e: yaml.MarkedYAMLError, text: str) -> str:
+    """PyYAML's account of a syntax error, in the words of the mistake where there are
+    some: a key indented to no mapping's column, a tab."""
+    message = (e.problem or e.context or "invalid YAML").removeprefix("but ")
+    at, context = e.problem_mark, e.context_mark
+    if (
+        at is not None
+        and context is not None
+        and e.problem is not None
+        and e.problem.startswith("expected <block end>")
+        and e.context == "while parsing a block mapping"
+    ):
+        return (
+            f"this line is indented to no mapping's keys: the mapping at line "
+            f"{context.line + 1} has its keys at column {context.column + 1} (indent it as "
+            "they are, or end the line above with ':' to start a mapping under it)"
+        )
+    if e.problem == "mapping values are not allowed here":
+        return (
+            "a ':' inside a value (this line indented deeper than the keys above it, or a "
+            "value holding ': ', to be quoted)"
+        )
+    if e.context and e.problem and context is not None:
+        message += f" ({e.context} at line {context.line + 1}, column {context.column + 1})"
+    if "'\\t'" in message and at is not None:
+        lines = text.splitlines()
+        before = lines[at.line][: at.column] if at.line < len(lines) else ""
+        indenting = not before.strip()
+        message += " (indent with spaces, not tabs)" if indenting else " (a space, not a tab)"
+    return message
+
+
 def _line_col(text: str, index: int) -> tuple[int, int]:
     line = text.count("\n", 0, index) + 1
     return line, index - (text.rfind("\n", 0, index) + 1) + 1
@@ -343,17 +375,13 @@ def parse_text(
         raise fail(e.mark.line + 1, e.mark.column + 1, e.message) from None
     except yaml.MarkedYAMLError as e:
         mark = e.problem_mark or e.context_mark
-        message = (e.problem or e.context or "invalid YAML").removeprefix("but ")
-        if e.context and e.problem and e.context_mark is not None:
-            where = f"line {e.context_mark.line + 1}, column {e.context_mark.column + 1}"
-            message = f"{message} ({e.context} at {where})"
-        if "'\\t'" in message:
-            message += " (indent with spaces, not tabs)"
         line, col = (mark.line + 1, mark.column + 1) if mark else (1, 1)
-        raise fail(line, col, message) from None
+        raise fail(line, col, _syntax_message(e, text)) from None
     except yaml.reader.ReaderError as e:
         line, col = _line_col(text, e.position)
         char = e.character if isinstance(e.character, int) else ord(e.character)
+        if 0xDC80 <= char <= 0xDCFF:  # a byte the command line could not decode (PEP 383)
+            raise fail(line, col, f"byte {char - 0xDC00:#04x} is not UTF-8 text") from None
         raise fail(line, col, f"control character {char:#06x} is not allowed in YAML") from None
     except RecursionError:
         raise fail(1, 1, "the document is nested too deeply") from None
