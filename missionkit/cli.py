@@ -701,12 +701,14 @@ def parse_vary(text: str) -> tuple[str, dict[str, int]]:
 def _sweep_doc(what: dict[str, Any], runs: list[dict[str, Any]], focus: str) -> dict[str, Any]:
     """A sweep's report.json: ``what`` was swept and how it ended, then the report of its
     runs: the counts, the runs that did not succeed, the bars missed."""
-    from missionkit.sweep import failed, poor, report
+    from missionkit.sweep import counts, failed, poor, report
 
     doc = {k: what[k] for k in ("mission", "file", "overrides", "backend")}
     doc["seeds"] = [r["seed"] for r in runs]
     doc |= {k: what[k] for k in ("focus", "interrupted", "stopped")}
     doc |= {"report": dict(report(runs, focus)), "failed": failed(runs)}
+    # the report's counts as numbers, for scripts (its cells are text to read)
+    doc["counts"] = {m: {"passed": k, "runs": n} for m, (k, n) in counts(runs, focus).items()}
     doc["poor"] = poor(runs, focus)
     return doc
 

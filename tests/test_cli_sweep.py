@@ -19,7 +19,7 @@ from typer.testing import CliRunner
 
 from missionkit.cli import app, parse_seeds, parse_vary
 from missionkit.mission.base import plural
-from missionkit.sweep import run_seed, share, task_mean
+from missionkit.sweep import counts, run_seed, share, task_mean
 
 WALL_FIELDS = ("wall_time_s", "real_time_factor")
 
@@ -163,6 +163,12 @@ def test_the_json_report_is_the_one_on_disk(write_mission: Any, tmp_path: Path) 
     doc = json.loads(result.stdout)
     assert doc == json.loads((out / "report.json").read_text())
     assert "target_following.yaw: mean reward in learn_yaw" in doc["report"]
+    summaries = lines(out / "summaries.jsonl")
+    assert doc["counts"] == {
+        m: {"passed": k, "runs": n} for m, (k, n) in counts(summaries, "learn_yaw").items()
+    }
+    succeeded = int(summaries[0]["outcome"] == "success")
+    assert doc["counts"]["missions that succeed"] == {"passed": succeeded, "runs": 1}
 
 
 @pytest.mark.parametrize(
