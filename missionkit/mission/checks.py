@@ -35,6 +35,7 @@ from missionkit.mission.models import (
     RecoveryBehavior,
     RepulsionBehavior,
     RestartFrom,
+    RewardSpec,
     SonqlBehavior,
     SonqlDof,
     StepsCond,
@@ -140,6 +141,12 @@ def _goals(spec: BaseModel) -> list[tuple[Path, str, Sequence[float], float]]:
     if isinstance(spec, HoverBehavior) and spec.position is not None:
         return [(("position",), "the position to hold", spec.position, 0.0)]
     return []
+
+
+def _rewards(reward: RewardSpec) -> list[float]:
+    """Every reward a DOF can earn: its regions', its default and its ``lost``."""
+    lost = [] if reward.lost is None else [reward.lost]
+    return [*(r.reward for r in reward.regions), reward.default, *lost]
 
 
 def _undeclared(name: str, behaviors: Collection[str]) -> str:
@@ -376,6 +383,16 @@ class _Checker:
                 (*path, "action", "range"),
                 f"must lie within [-1, 1]: actions are normalized (got {_vec(spec.action.range)})",
             )
+        below = spec.sonql.adapt_below
+        if below is not None:
+            worst, best = min(_rewards(spec.reward)), max(_rewards(spec.reward))
+            if below > best or below <= worst:
+                never = "sweeps at every step" if below > best else "never sweeps"
+                self.warn(
+                    (*path, "sonql", "adapt_below"),
+                    f"{_g(below)} is outside the DOF's rewards ({_g(worst)} to {_g(best)}): "
+                    f"adapting, it {never}" + (" (as null does)" if below > best else ""),
+                )
         regions = spec.reward.regions
         for r, region in enumerate(regions):
             at: Path = (*path, "reward", "regions", r)
@@ -611,12 +628,7 @@ class _Checker:
         name, dof = ref.rsplit(".", 1)
         behavior = self.m.behaviors[name]
         assert isinstance(behavior, SonqlBehavior)  # dof_ref said so
-        reward = behavior.dofs[cast(Dof, dof)].reward
-        best = max(
-            [reg.reward for reg in reward.regions]
-            + [reward.default]
-            + ([] if reward.lost is None else [reward.lost])
-        )
+        best = max(_rewards(behavior.dofs[cast(Dof, dof)].reward))
         if mean > best:
             self.add(
                 path,
