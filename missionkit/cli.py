@@ -253,22 +253,25 @@ def schema(
         print_plain(f"{out_file}: exists and is not a JSON Schema: not overwritten", err)
         raise typer.Exit(EXIT_INVALID)
     try:
-        write_atomic(out_file, text.encode("utf-8"))
+        write_atomic(out_file.resolve(), text.encode("utf-8"))  # a link's file, not the link
     except OSError as e:
         print_plain(f"{out_file}: cannot write: {_why(e)}", err)
         raise typer.Exit(EXIT_INVALID) from None
 
 
 def _is_schema_or_absent(path: Path) -> bool:
-    """Whether writing a schema to ``path`` loses nothing: no file there, or a JSON Schema
-    (one written before, to be brought up to date)."""
-    try:
-        data = json.loads(path.read_text(encoding="utf-8"))
-    except FileNotFoundError:
+    """Whether writing a schema to ``path`` loses nothing: no file there, or one of
+    missionkit's schemas (written before, to be brought up to date). A device, a pipe or a
+    big file is none, and is not read."""
+    if not path.exists() and not path.is_symlink():
         return True
-    except (OSError, UnicodeDecodeError, ValueError):  # a directory, another kind of file
+    try:
+        if not path.is_file() or path.stat().st_size > 4 * 2**20:
+            return False
+        data = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, ValueError):  # another kind of file
         return False
-    return isinstance(data, dict) and "$schema" in data
+    return isinstance(data, dict) and str(data.get("$id", "")).startswith(SCHEMA_ID_PREFIX)
 
 
 def _plugin_specs() -> dict[str, Any]:
@@ -460,6 +463,7 @@ MAX_SEEDS = 1_000_000
 #: What a report's ``stopped`` says of a sweep that ended before its last seed.
 INTERRUPTED = "interrupted"
 WORKER_DIED = "a worker process died"
+WRITE_FAILED = "writing its files failed"
 
 
 def parse_seeds(text: str) -> list[int]:
@@ -556,17 +560,18 @@ def sweep(
     with `--vary`, once per seed and variant, the variants side by side (exit 0 when every
     run succeeds, 1 when one did not, a worker died or, with `--strict`, a run missed a bar,
     2 invalid input, 130 interrupted)."""
+    from missionkit.mission.loader import Override, override_path
+
     seeds, axes = _sweep_options(seeds_text, vary, address, backend)
-    base = overrides or []
+    varied = {override_path(f"{p}=") for p in axes}
+    base = [o for o in overrides or [] if override_path(o) not in varied]  # the varied win
     loaded = _load_or_exit(file, base)
     for d in () if quiet else loaded.warnings:  # it runs all the same
         print_plain(d.format(), err)
     variants = grid_variants(base, axes)  # no field varied: the one, as given
-    from missionkit.mission.loader import Override
-
     for v in variants if axes else ():  # each loaded now, so that a bad one exits 2 at once
-        varied = [Override(f"{p}={x}", "--vary", axes[p][x]) for p, x in v.values.items()]
-        _load_or_exit(file, [*base, *varied], context=f" (--vary {_label(v.values)})")
+        labelled = [Override(f"{p}={x}", "--vary", axes[p][x]) for p, x in v.values.items()]
+        _load_or_exit(file, [*base, *labelled], context=f" (--vary {_label(v.values)})")
     tasks = [t.name for t in loaded.mission.tasks]
     focus = loaded.mission.focus_task() if focus is None else focus
     if focus not in tasks:
@@ -611,7 +616,7 @@ def sweep(
         }
         what |= {"backend": backend.value, "focus": focus, "interrupted": stopped == INTERRUPTED}
         what["stopped"] = stopped
-        doc = _write_reports(what, variants, dirs, runs)
+        doc, written = _write_reports(what, variants, dirs, runs)
         if output_format is Format.json:
             print_plain(json.dumps(doc, indent=1))
         else:
@@ -619,7 +624,7 @@ def sweep(
     if stopped == INTERRUPTED:
         raise typer.Exit(130)
     every = [r for variant in runs for r in variant]
-    ok = stopped is None and all(r["outcome"] == "success" for r in every)
+    ok = stopped is None and written and all(r["outcome"] == "success" for r in every)
     raise typer.Exit(0 if ok and not (strict and any(map(unmet, every))) else 1)
 
 
@@ -745,25 +750,34 @@ def _grid_doc(
 
 def _write_reports(
     what: dict[str, Any], variants: list[Variant], dirs: list[Path], runs: list[list[Any]]
-) -> dict[str, Any]:
+) -> tuple[dict[str, Any], bool]:
     """Each variant's report.json in its sweep directory and, for a ``--vary`` sweep, the
     grid's own in the directory above; the report the sweep shows (the grid's, or the one
-    sweep's)."""
+    sweep's), and whether every file was written (one that was not is said, and the
+    report is shown all the same)."""
     docs = [
         _sweep_doc(what | {"overrides": v.overrides}, r, what["focus"])
         for v, r in zip(variants, runs, strict=True)
     ]
     shown = docs[0]
-    for d, doc in zip(dirs, docs, strict=True):
-        _write_report(d, doc)
+    written = [_write_report(d, doc) for d, doc in zip(dirs, docs, strict=True)]
     if what["vary"]:
         shown = _grid_doc(what, variants, dirs, docs, runs)
-        _write_report(dirs[0].parent, shown)
-    return shown
+        written.append(_write_report(dirs[0].parent, shown))
+    return shown, all(written)
 
 
-def _write_report(directory: Path, doc: dict[str, Any]) -> None:
-    (directory / "report.json").write_text(json.dumps(doc, indent=1) + "\n", encoding="utf-8")
+def _write_report(directory: Path, doc: dict[str, Any]) -> bool:
+    """``doc`` as ``directory/report.json``, whole or not at all; False (said) if it failed."""
+    from missionkit.atomic import write_atomic
+
+    path = directory / "report.json"
+    try:
+        write_atomic(path, json.dumps(doc, indent=1) + "\n")
+    except OSError as e:
+        print_plain(f"{path}: cannot write: {_why(e)}", err)
+        return False
+    return True
 
 
 def _sweep_into(
@@ -777,31 +791,38 @@ def _sweep_into(
     the ``summaries.jsonl`` of the variant's directory in ``dirs`` as it comes, and what
     stopped the sweep before its last run: None, :data:`INTERRUPTED` (a signal, taken by
     ``interrupt``, the handler of SIGINT and SIGTERM) or a worker process that died."""
-    from missionkit.sweep import WorkerDied
+    from missionkit.sweep import WorkerDied, after_interrupt
 
     runs: list[list[dict[str, Any]]] = [[] for _ in dirs]
     total = n_seeds * len(dirs)
     done = 0
+
+    def record(variant: int, summary: dict[str, Any]) -> None:
+        # the report and the file count the same runs: a signal waits till both have it
+        with interrupt.held():
+            runs[variant].append(summary)
+            # a run done is a run kept, whatever comes next
+            files[variant].write((json.dumps(summary) + "\n").encode("utf-8"))
+
     progress = contextlib.nullcontext() if quiet else out.status("")
     with contextlib.ExitStack() as stack:
-        files = [
-            stack.enter_context((d / "summaries.jsonl").open("w", encoding="utf-8")) for d in dirs
-        ]
+        # unbuffered: a write that fails (a full disk) leaves nothing for close() to retry
+        files = [stack.enter_context((d / "summaries.jsonl").open("wb", buffering=0)) for d in dirs]
         status = stack.enter_context(progress)
         # closed on the way out, whatever ends it: the runs not started are cancelled at once
         stack.enter_context(contextlib.closing(results))
         try:
             for variant, summary in results:
-                # the report and the file count the same runs: a signal waits till both have it
-                with interrupt.held():
-                    runs[variant].append(summary)
-                    files[variant].write(json.dumps(summary) + "\n")
-                    files[variant].flush()  # a run done is a run kept, whatever comes next
+                record(variant, summary)
                 done += 1
                 if status is not None:
                     bad = sum(r["outcome"] != "success" for v in runs for r in v)
                     status.update(f"{done}/{total} runs done, {bad} did not succeed")
-        except KeyboardInterrupt:
+        except KeyboardInterrupt:  # the runs started end, and are kept: none starts
+            if status is not None:
+                status.update(f"{done}/{total} runs done; stopping: the runs started end first")
+            for variant, summary in after_interrupt(results):
+                record(variant, summary)
             return runs, INTERRUPTED
         except WorkerDied:  # a worker killed (out of memory, kill -9): cut short
             print_plain(
@@ -809,6 +830,9 @@ def _sweep_into(
                 err,
             )
             return runs, WORKER_DIED
+        except OSError as e:  # summaries.jsonl (a full disk): the runs so far are reported
+            print_plain(f"the sweep stopped after {done} of {total} runs: {_why(e)}", err)
+            return runs, WRITE_FAILED
     return runs, None
 
 
@@ -945,7 +969,7 @@ def _print_to_look_at(doc: dict[str, Any], file: str, focus: str) -> None:
     for measure, low in doc["poor"].items():
         worst = ", ".join(f"{seed} ({number(v, '.3f')})" for seed, v in low[:8])
         more = ", ..." if len(low) > 8 else ""
-        if ":" not in measure:  # a report from before `expect`: keyed by the DOF
+        if " " not in measure:  # a report from before `expect`: keyed by the DOF (b.dof)
             measure = task_measure(mean_reward_measure(measure, GOOD_MEAN_REWARD), focus)
         out.print(f"not met: {escape(measure)}, in {plural(len(low), 'run')}: seeds {worst}{more}")
         out.print(f"  the worst: {replay(low[0][0])}")
@@ -1096,21 +1120,19 @@ def plot(
     learned DOF its states, actions and rewards, its policy and its convergence; with
     several runs (or a sweep's), their convergence side by side (exit 2 if a directory is
     not a run's)."""
-    from missionkit.figures import NotARun, RunData, draw_convergence, draw_run, sweep_runs
+    from missionkit.figures import NotARun, RunData, draw_convergence, draw_run
 
     _not_a_grid(run_dirs, "plot one of them")
-    kept = sweep_runs(run_dirs[0]) if len(run_dirs) == 1 else None
-    if kept is not None:  # a sweep: its runs, its figures beside its report
+    dirs = _runs_to_plot(run_dirs)
+    one_sweep = len(run_dirs) == 1 and dirs != run_dirs
+    if one_sweep:  # its figures beside its report
         out_dir = out_dir or run_dirs[0] / "figures"
-        if not kept:
-            print_plain(f"{run_dirs[0]}: the sweep kept no run yet", err)
-            raise typer.Exit(EXIT_INVALID)
     try:
-        runs = [RunData.read(d) for d in kept or run_dirs]
+        runs = [RunData.read(d) for d in dirs]
     except NotARun as e:
         print_plain(str(e), err)
         raise typer.Exit(EXIT_INVALID) from None
-    if task is not None and (len(runs) > 1 or kept is not None):
+    if task is not None and (len(runs) > 1 or one_sweep):
         print_plain("--task: draws one run's part; several runs draw their convergence", err)
         raise typer.Exit(EXIT_INVALID)
     if task is not None and task not in (names := dict.fromkeys(runs[0].columns["task"])):
@@ -1118,8 +1140,10 @@ def plot(
         print_plain(f"--task: {runs[0].path} has no task {task!r} (it ran: {have})", err)
         raise typer.Exit(EXIT_INVALID)
     try:
-        if len(runs) == 1 and kept is None:
-            written = draw_run(runs[0], out_dir or runs[0].path / "figures", fmt.value, task)
+        if len(runs) == 1 and not one_sweep:
+            # one task's figures apart from the whole run's, which have the same names
+            default = runs[0].path / "figures" / (task or "")
+            written = draw_run(runs[0], out_dir or default, fmt.value, task)
         else:
             written = draw_convergence(runs, out_dir or Path("figures"), fmt.value)
     except OSError as e:  # where the figures go
@@ -1130,6 +1154,21 @@ def plot(
         raise typer.Exit(EXIT_INVALID) from None
     for path in written:
         out.print(escape(str(path)), highlight=False)
+
+
+def _runs_to_plot(given: list[Path]) -> list[Path]:
+    """The run directories ``plot`` was given, a sweep standing for the runs it kept (exit
+    2 for one that kept none yet)."""
+    from missionkit.figures import sweep_runs
+
+    dirs: list[Path] = []
+    for path in given:
+        kept = sweep_runs(path)
+        if kept == []:
+            print_plain(f"{path}: the sweep kept no run yet", err)
+            raise typer.Exit(EXIT_INVALID)
+        dirs += [path] if kept is None else kept
+    return dirs
 
 
 def _read_sweep(path: Path) -> tuple[dict[str, Any], list[dict[str, Any]]]:

@@ -252,6 +252,9 @@ class DofEnv(gymnasium.Env[np.ndarray, np.int64]):
     def step(self, action: np.int64 | int) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         if self._seat is None:
             raise RuntimeError("step() before reset(), or after the episode ended")
+        if not self.action_space.contains(action):  # -1 would index the last action
+            n = len(self.actions)
+            raise ValueError(f"action {action!r}: the index of a grid action, 0 to {n - 1}")
         self._seat.give(float(self.actions[int(action)]))
         message = self._from_run.get()
         if message.state is not None:

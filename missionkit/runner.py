@@ -31,6 +31,7 @@ from missionkit.deliberative import (
     TaskEnd,
     active_command,
 )
+from missionkit.mission.base import check_seed
 from missionkit.mission.loader import LoadedMission
 from missionkit.mission.models import (
     CONVERGENCE_THRESHOLD,
@@ -60,6 +61,10 @@ class RunOptions:
     #: ``out`` was made, empty, by the caller to claim its name (the CLI does: two runs
     #: started at once never share one); else the run makes it, refusing one that exists
     out_claimed: bool = False
+
+    def __post_init__(self) -> None:
+        if self.seed is not None:
+            self.seed = check_seed(self.seed)
 
 
 @dataclass
@@ -394,8 +399,10 @@ class MissionRun:
         if expected:
             result["expect"] = expected
         self.task_results.append(result)
+        if self.dir is not None:  # what was learned is kept as it goes, not only at the end
+            self.layer.save_weights(self.dir.weights_dir)
         for ref, rec in self.records.items():
-            mean = self.layer.dof_telemetry(ref).mean_reward
+            mean = self._acting_mean(ref, task)
             if not math.isnan(mean):
                 rec.last_mean = mean
         seen = {k: result[k] for k in ("target_unseen_s", "target_lost") if k in result}
@@ -648,13 +655,20 @@ class MissionRun:
         if ahead > 0:
             time.sleep(ahead)
 
+    def _acting_mean(self, ref: str, task: ActiveTask | None) -> float:
+        """The mean of the DOF's last 20 rewards in ``task``, NaN if it did not act there
+        (its behavior not run, or idle: the rewards of what others did are not its own)."""
+        if task is None or task.modes.get(ref) == "idle":
+            return math.nan
+        return self.layer.dof_telemetry(ref).mean_reward
+
     def summary(self, outcome: str) -> dict[str, Any]:
         wall = time.perf_counter() - self.wall_start
         learning: dict[str, Any] = {}
         for ref in self.learned:
             rec = self.records[ref]
-            final = self.layer.dof_telemetry(ref).mean_reward  # last 20 rewards, NaN if none
-            if math.isnan(final):  # its behavior did not run in the last task
+            final = self._acting_mean(ref, self.task)  # last 20 rewards, NaN if none
+            if math.isnan(final):  # it did not act in the last task
                 final = rec.last_mean
             learning[ref] = {
                 "iterations_to_converge": rec.converged_at,

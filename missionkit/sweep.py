@@ -12,17 +12,18 @@ from __future__ import annotations
 
 import collections
 import contextlib
+import itertools
 import math
 import signal
 import statistics
 import threading
 from collections.abc import Generator, Iterable, Iterator, Sequence
-from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures import Future, ProcessPoolExecutor
 from concurrent.futures.process import BrokenProcessPool
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, NamedTuple
+from typing import TYPE_CHECKING, Any, NamedTuple, TypeVar
 
-from missionkit.mission.base import plural
+from missionkit.mission.base import check_seed, plural
 from missionkit.mission.models import (
     CONVERGENCE_THRESHOLD,
     CONVERGENCE_WINDOW,
@@ -35,6 +36,9 @@ if TYPE_CHECKING:
 
 #: Where a sweep's runs go: processes of this machine, or Ray's workers.
 BACKENDS = ("process", "ray")
+
+
+T = TypeVar("T")
 
 
 class WorkerDied(RuntimeError):
@@ -53,7 +57,7 @@ GOOD_MEAN_REWARD = 0.7
 
 
 def run_seed(
-    path: str, seed: int, overrides: Sequence[str] = (), runs_dir: Path | None = None
+    path: str | Path, seed: int, overrides: Sequence[str] = (), runs_dir: Path | None = None
 ) -> dict[str, Any]:
     """The summary of one run of the mission at ``path``; with ``runs_dir``, its run
     directory is ``runs_dir/seed-N`` (:func:`run_dir`), else it has none."""
@@ -65,12 +69,21 @@ def run_dir(runs_dir: Path, seed: int) -> Path:
     return runs_dir / f"seed-{seed}"
 
 
-def _load(path: str, overrides: Sequence[str]) -> LoadedMission:
+def _load(path: str | Path, overrides: Sequence[str]) -> LoadedMission:
     """The mission as ``missionkit run`` loads it, installed behavior plug-ins included."""
     from missionkit.behaviors.registry import plugin_specs
     from missionkit.mission.loader import load_mission
 
     return load_mission(path, overrides, plugin_specs(strict=False))
+
+
+def checked_seeds(seeds: Iterable[int]) -> list[int]:
+    """The seeds of a sweep, each once: a run is named by its seed (ValueError otherwise)."""
+    out = [check_seed(seed) for seed in seeds]
+    if len(set(out)) < len(out):
+        twice = next(s for i, s in enumerate(out) if s in out[:i])
+        raise ValueError(f"seed {twice} given twice: each run of a sweep is named by its seed")
+    return out
 
 
 def _summary(loaded: LoadedMission, seed: int, runs_dir: Path | None) -> dict[str, Any]:
@@ -97,7 +110,7 @@ def _ignore_signals() -> None:
 
 
 def iter_sweep(
-    path: str,
+    path: str | Path,
     seeds: Iterable[int],
     overrides: Sequence[str] = (),
     workers: int = 1,
@@ -124,7 +137,7 @@ def iter_sweep(
 
 
 def iter_grid(
-    path: str,
+    path: str | Path,
     seeds: Iterable[int],
     variants: Sequence[Sequence[str]],
     workers: int = 1,
@@ -136,9 +149,13 @@ def iter_grid(
     :func:`iter_sweep` runs one: seed by seed, the variants of a seed one after the other,
     on one pool, so that a sweep cut short has run the variants on the same seeds and they
     compare seed for seed. ``runs_dirs``: where each variant keeps its run directories.
-    Every variant is loaded before any run starts."""
+    Every variant is loaded before any run starts, and the runs are of those missions: an
+    edit of the file meanwhile changes none of them."""
     if backend not in BACKENDS:
         raise ValueError(f"backend '{backend}': one of {', '.join(BACKENDS)}")
+    if isinstance(variants, str) or any(isinstance(v, str) for v in variants):
+        raise TypeError("each variant is a list of overrides (PATH=VALUE strings), not a string")
+    seeds = checked_seeds(seeds)
     sets = [tuple(v) for v in variants]
     dirs = list(runs_dirs) if runs_dirs is not None else [None] * len(sets)
     if len(dirs) != len(sets):
@@ -150,10 +167,16 @@ def iter_grid(
     elif workers <= 1:
         results = (_summary(loaded[j.variant], j.seed, j.runs_dir) for j in jobs)
     else:
-        results = _on_pool(path, sets, jobs, workers)
+        results = _on_pool(loaded, jobs, workers)
     with contextlib.closing(results):
-        for job, summary in zip(jobs, results, strict=False):
-            yield job.variant, summary
+        order = iter(jobs)
+        for summary in results:
+            try:
+                yield next(order).variant, summary
+            except KeyboardInterrupt:  # thrown in by the caller: the runs still going end
+                for late in after_interrupt(results):
+                    yield next(order).variant, late
+                raise
 
 
 class _Job(NamedTuple):
@@ -164,22 +187,62 @@ class _Job(NamedTuple):
     runs_dir: Path | None
 
 
-def _on_pool(
-    path: str, variants: list[tuple[str, ...]], jobs: list[_Job], workers: int
-) -> Generator[dict[str, Any], None, None]:
-    pool = ProcessPoolExecutor(workers, initializer=_ignore_signals)
+#: A pool worker's copy of the sweep's loaded missions, one per variant (_start_worker).
+_WORKER_MISSIONS: list[LoadedMission] = []
+
+
+def _start_worker(loaded: list[LoadedMission]) -> None:
+    """A pool worker gets the missions once, as loaded before any run, not their file."""
+    _ignore_signals()
+    _WORKER_MISSIONS[:] = loaded
+
+
+def _run_job(job: _Job) -> dict[str, Any]:
+    return _summary(_WORKER_MISSIONS[job.variant], job.seed, job.runs_dir)
+
+
+def after_interrupt(results: Generator[T, None, None]) -> Iterator[T]:
+    """What a sweep's generator (:func:`iter_grid`'s) still yields once a KeyboardInterrupt
+    is thrown into it: the runs its workers had started, which end (none starts)."""
     try:
-        futures = [
-            pool.submit(run_seed, path, j.seed, variants[j.variant], j.runs_dir) for j in jobs
-        ]
-        for future in futures:
+        yield results.throw(KeyboardInterrupt())
+        yield from results
+    except (KeyboardInterrupt, StopIteration):
+        return
+
+
+def _on_pool(
+    loaded: list[LoadedMission], jobs: list[_Job], workers: int
+) -> Generator[dict[str, Any], None, None]:
+    """The runs on a process pool, in the jobs' order. A KeyboardInterrupt (a signal while
+    it waits, or thrown in while the caller handles a summary) drops the runs not started;
+    those a worker has started end, and are yielded before it is raised again: a run the
+    sweep waited for is a run it keeps (with ``--keep-runs``, its directory is whole)."""
+    pool = ProcessPoolExecutor(workers, initializer=_start_worker, initargs=(loaded,))
+    futures = [pool.submit(_run_job, j) for j in jobs]
+    i = 0
+    try:
+        while i < len(futures):
             try:
-                summary = future.result()
-            except BrokenProcessPool as e:
-                raise WorkerDied(str(e)) from e
-            yield summary
+                summary = _result(futures[i])
+                i += 1
+                yield summary
+            except KeyboardInterrupt:
+                for f in futures[i:]:
+                    f.cancel()  # refused by those started, which end on their own
+                started = itertools.takewhile(lambda f: not f.cancelled(), futures[i:])
+                for f in list(started):
+                    yield _result(f)
+                raise
     finally:
         pool.shutdown(wait=True, cancel_futures=True)
+
+
+def _result(future: Future[dict[str, Any]]) -> dict[str, Any]:
+    try:
+        return future.result()
+    except BrokenProcessPool as e:
+        raise WorkerDied(str(e)) from e
 
 
 def _on_ray(
@@ -272,7 +335,7 @@ def _signals_kept() -> Iterator[None]:
 
 
 def sweep(
-    path: str,
+    path: str | Path,
     seeds: Iterable[int],
     overrides: Sequence[str] = (),
     workers: int = 1,
@@ -438,6 +501,7 @@ def passes(runs: Sequence[dict[str, Any]], focus: str | None = None) -> dict[str
 
 
 def _passes(runs: Sequence[dict[str, Any]], bars: dict[str, Bar]) -> dict[str, dict[int, bool]]:
+    checked_seeds(r["seed"] for r in runs)  # each count is of runs named by their seed
     out: dict[str, dict[int, bool]] = {
         "missions that succeed": {r["seed"]: r["outcome"] == "success" for r in runs}
     }
@@ -515,7 +579,10 @@ def _seeds(seeds: list[int], most: int = 8) -> str:
 def report(runs: Sequence[dict[str, Any]], focus: str | None = None) -> list[tuple[str, str]]:
     """(measure, value) rows over the runs of one mission: outcomes, each learned DOF's
     iterations to converge and mean reward in the ``focus`` task (where the learned policy
-    is put to work), each bar the tasks expect (:func:`expected`), safety and speed."""
+    is put to work), each bar the tasks expect (:func:`expected`), safety and speed.
+    ``missionkit sweep``'s default focus is the mission's ``Mission.focus_task()`` (None
+    here: no task's mean rewards beyond the bars; a task no run reached has none either,
+    which the mission, not its runs, can tell from a misspelt name)."""
     n = len(runs)
     if not n:
         return [("runs", "0")]

@@ -125,6 +125,11 @@ def test_a_sweep_focuses_on_the_last_task_that_expects_something_and_counts_its_
     code, shown = invoke("show", out)
     assert code == 0
     assert "not met: target_following.yaw: mean reward >= 0.7 in learn_yaw, in" in shown
+    # a wall-distance bar is no DOF's, whatever its name holds
+    wall = "minimum wall distance > 1.5 m in learn_yaw"
+    (out / "report.json").write_text(json.dumps(report | {"poor": {wall: [[0, 1.2]]}}))
+    code, shown = invoke("show", out)
+    assert code == 0 and f"not met: {wall}, in 1 run: seeds 0 (1.200)" in shown
 
 
 def test_failing_seeds_exit_1_and_say_how_to_run_them_again(
@@ -228,6 +233,24 @@ def test_an_interrupted_sweep_keeps_and_reports_the_runs_done(
     assert doc["interrupted"] is True and doc["stopped"] == "interrupted"
     assert doc["seeds"] == [r["seed"] for r in runs]
     assert doc["report"]["missions that succeed"] == share(len(runs), len(runs))
+
+
+def test_an_interrupted_sweep_keeps_the_runs_it_waited_for(
+    write_mission: Any, tmp_path: Path
+) -> None:
+    """The runs the workers had started end before the sweep does: each is in the report,
+    as its kept directory, whole, says (none is waited for and then dropped)."""
+    path = write_mission([SHORT[0], {**SHORT[1], "until": [{"duration": 40}]}])
+    out = tmp_path / "s"
+    args = [sys.executable, "-m", "missionkit", "sweep", str(path), "--seeds", "0-99"]
+    args += ["--workers", "2", "--out", str(out), "--quiet", "--format", "json", "--keep-runs"]
+    stdout = interrupt(args, out / "summaries.jsonl", 0, signal.SIGINT, limit=120)
+    doc = json.loads(stdout)
+    kept = sorted(int(d.name[5:]) for d in (out / "runs").iterdir())
+    assert doc["seeds"] == kept == list(range(len(kept))) and 1 <= len(kept) < 100
+    for seed in kept:  # each ended as it would have, not cut short
+        s = json.loads((out / "runs" / f"seed-{seed}" / "summary.json").read_text())
+        assert s["outcome"] == "success"
 
 
 def test_a_worker_killed_stops_the_sweep_with_the_runs_done_kept(
@@ -411,6 +434,13 @@ def test_a_sweep_that_keeps_its_runs_writes_each_as_run_would(
     assert {p.name for p in (out / "figures").iterdir()} == {"convergence_target_following.yaw.png"}
     code, shown = invoke("plot", out, "--task", "hold")
     assert code == 2 and "--task: draws one run's part" in shown
+    # a sweep beside a run: the sweep's runs and the run, side by side
+    both = tmp_path / "both"
+    code, shown = invoke("plot", out, tmp_path / "alone0", "--out", both)
+    assert code == 0, shown
+    name = "convergence_target_following.yaw.png"
+    assert {p.name for p in both.iterdir()} == {name}
+    assert (both / name).read_bytes() != (out / "figures" / name).read_bytes()  # 3 runs, not 2
 
 
 def test_a_sweep_keeps_no_runs_unless_asked(write_mission: Any, tmp_path: Path) -> None:
@@ -636,6 +666,22 @@ def test_a_bad_variant_exits_2_before_any_run(
     assert code == 2
     assert message.format(path=path) in output, output
     assert not (tmp_path / "s").exists()
+
+
+def test_a_field_set_and_varied_takes_only_the_varied_values(
+    write_mission: Any, tmp_path: Path
+) -> None:
+    """The --set value of a varied field is never run, so it is not validated either."""
+    out = tmp_path / "s"
+    args = ("--seeds", "0", "--out", out, "--quiet", "--set", "tasks[1].timeout=-1")
+    code, output = invoke("sweep", write_mission(SHORT), *args, "--vary", "tasks.1.timeout=10,9")
+    assert code == 0, output
+    report = json.loads((out / "report.json").read_text())
+    assert report["overrides"] == []
+    assert [v["overrides"] for v in report["variants"]] == [
+        ["tasks.1.timeout=10"],
+        ["tasks.1.timeout=9"],
+    ]
 
 
 def test_an_interrupted_sweep_of_variants_has_run_them_on_the_same_seeds(

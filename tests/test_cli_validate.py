@@ -194,10 +194,18 @@ def test_schema_out_never_overwrites_what_is_not_a_schema(tmp_path: Path) -> Non
     code, _, err = run("schema", "--out", str(mission))
     assert code == 2 and err == f"{mission}: exists and is not a JSON Schema: not overwritten\n"
     assert mission.read_text(encoding="utf-8") == SHIPPED[0].read_text(encoding="utf-8")
-    old = tmp_path / "s.json"  # a schema written before is brought up to date
-    old.write_text('{"$schema": "https://json-schema.org/draft/2020-12/schema"}')
-    code, _, _ = run("schema", "--out", str(old))
+    other = tmp_path / "other.schema.json"  # a schema, but another tool's
+    other.write_text('{"$schema": "https://json-schema.org/draft/2020-12/schema"}')
+    code, _, _ = run("schema", "--out", str(other))
+    assert code == 2 and "$id" not in other.read_text(encoding="utf-8")
+    old = tmp_path / "s.json"  # missionkit's, written before: brought up to date
+    old.write_text('{"$id": "urn:missionkit:schema:mission", "title": "old"}')
+    link = tmp_path / "link.json"
+    link.symlink_to(old)
+    code, _, _ = run("schema", "--out", str(link))
     assert code == 0 and old.read_text(encoding="utf-8") == schema_text()
+    assert link.is_symlink()
+    assert run("schema", "--out", "/dev/null")[0] == 2  # a device is never read
 
 
 def test_a_profile_whose_thrusters_cannot_drive_a_dof() -> None:

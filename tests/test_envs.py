@@ -110,6 +110,18 @@ def test_the_spaces_are_the_dofs_state_and_grid_actions(mission: Path) -> None:
     assert env.observation_space.shape == (2,)
 
 
+def test_an_action_that_is_no_grid_index_is_refused(mission: Path) -> None:
+    env = DofEnv(mission, X, max_sim_time=6.0)
+    try:
+        env.reset(seed=0)
+        for bad in (21, -1, 1.7, "3"):
+            with pytest.raises(ValueError, match="the index of a grid action, 0 to 20"):
+                env.step(bad)  # type: ignore[arg-type]
+        assert env.step(np.int64(20))[1] is not None  # numpy's ints are indices too
+    finally:
+        env.close()
+
+
 # an image's position has bounds, its derivative none: the state's space is unbounded
 @pytest.mark.filterwarnings("ignore:.*A Box observation space (minimum|maximum) value")
 def test_gymnasiums_checker_passes(mission: Path) -> None:

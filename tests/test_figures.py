@@ -254,6 +254,19 @@ def test_plot_of_a_task_the_run_did_not_run_exits_2(run_dir: Path, tmp_path: Pat
     assert not (tmp_path / "f").exists()
 
 
+def test_a_tasks_figures_go_apart_from_the_whole_runs(run_dir: Path, tmp_path: Path) -> None:
+    import shutil
+
+    run = shutil.copytree(run_dir, tmp_path / "run")
+    assert invoke("plot", run)[0] == 0
+    whole = {p.name: p.read_bytes() for p in (run / "figures").glob("*.png")}
+    code, output = invoke("plot", run, "--task", "hold")
+    assert code == 0, output
+    assert {p.name for p in (run / "figures" / "hold").iterdir()} <= set(whole)
+    assert (run / "figures" / "hold" / "trajectory.png").is_file()
+    assert {p.name: p.read_bytes() for p in (run / "figures").glob("*.png")} == whole
+
+
 def test_plot_of_several_runs_takes_no_task(run_dir: Path, tmp_path: Path) -> None:
     code, output = invoke("plot", run_dir, run_dir, "--task", "hold", "--out", tmp_path / "f")
     assert code == 2

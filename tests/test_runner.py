@@ -318,6 +318,38 @@ def test_a_dof_started_over_converges_anew(write_mission: Any) -> None:
     assert run.summary("success")["learning"][YAW]["iterations_to_converge"] is None
 
 
+def test_the_weights_are_kept_at_each_tasks_end(write_mission: Any, tmp_path: Path) -> None:
+    """A run killed (kill -9, a power cut) after a task keeps what that task learned."""
+    from missionkit.learning import SONQL
+
+    hold = {"name": "hold", "idle": [YAW], "until": [{"steps": 5}]}
+    out = tmp_path / "run"
+    seen: list[bool] = []
+
+    def during_hold(r: MissionRun) -> None:
+        if r.task is not None and r.task.name == "hold":
+            seen.append((out / "weights" / f"{YAW}.pt").is_file())
+
+    run = MissionRun(load_mission(write_mission([*LEARN_YAW, hold])), RunOptions(out=out))
+    run.run(during_hold)
+    assert seen and all(seen)
+    kept = SONQL.load(out / "weights" / f"{YAW}.pt")
+    assert kept.iterations == run.layer.unit(YAW).learner.iterations
+
+
+def test_a_dof_idle_throughout_has_no_final_mean_reward(write_mission: Any) -> None:
+    """An idle DOF proposes nothing: the rewards of what the others did are not its own."""
+    x = "target_following.x"
+    alone = MissionRun(load_mission(write_mission(LEARN_YAW)), RunOptions()).run()
+    assert alone.summary["learning"][x]["final_mean_reward"] is None  # idle in learn_yaw
+    hold = {"name": "hold", "idle": [YAW], "until": [{"steps": 30}]}  # x acts, greedy
+    result = MissionRun(load_mission(write_mission([*LEARN_YAW, hold])), RunOptions()).run()
+    learning = result.summary["learning"]
+    assert learning[x]["final_mean_reward"] is not None  # its own, in hold
+    yaw = alone.summary["learning"][YAW]["final_mean_reward"]
+    assert learning[YAW]["final_mean_reward"] == yaw >= 0.8  # idle in hold: learn_yaw's kept
+
+
 def test_the_final_mean_reward_outlives_a_last_task_that_does_not_run_the_dof(
     write_mission: Any,
 ) -> None:
@@ -1039,14 +1071,20 @@ def test_a_crash_between_tasks_is_recorded(
 def test_files_that_cannot_be_written_do_not_hide_one_another(
     write_mission: Any, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    """A full disk when the weights are saved: the summary is still written, and the run's
-    own error is the one raised."""
+    """A full disk when the weights are saved at the end: the summary is still written, and
+    the run's own error is the one raised."""
     run = MissionRun(load_mission(write_mission()), RunOptions(out=tmp_path / "run"))
+    saves: list[Any] = []
+
+    def full_at_the_end(directory: Any) -> None:  # each task's end saved them before
+        saves.append(directory)
+        if len(saves) > len(run.mission.tasks):
+            raise OSError(28, "No space left on device")
 
     def full(directory: Any) -> None:
         raise OSError(28, "No space left on device")
 
-    monkeypatch.setattr(run.layer, "save_weights", full)
+    monkeypatch.setattr(run.layer, "save_weights", full_at_the_end)
     with pytest.raises(OSError, match="No space left"):
         run.run()
     assert json.loads((tmp_path / "run" / "summary.json").read_text())["outcome"] == "success"

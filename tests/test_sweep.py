@@ -23,6 +23,7 @@ from missionkit.sweep import (
     failed,
     interval,
     iter_grid,
+    iter_sweep,
     poor,
     report,
     share,
@@ -55,6 +56,37 @@ def test_pool_gives_the_summaries_of_one_process(write_mission: Any) -> None:
     mean = task_mean(alone[0], "learn_yaw", "target_following.yaw")
     assert mean is not None and -1.0 <= mean <= 1.0
     assert task_mean(alone[0], "no_such_task", "target_following.yaw") is None
+
+
+def test_the_pool_runs_the_mission_loaded_before_any_run(write_mission: Any) -> None:
+    """An edit of the file while the sweep runs changes none of its runs."""
+    path = write_mission(TASKS)
+    runs = iter_sweep(path, range(4), workers=2)
+    first = next(runs)
+    path.write_text(path.read_text().replace("name: tiny", "name: edited"))
+    assert [s["mission"] for s in [first, *runs]] == ["tiny"] * 4
+
+
+@pytest.mark.parametrize(
+    ("seeds", "overrides", "error"),
+    [
+        ([-1], (), "seed -1: a seed is an integer >= 0"),
+        ([1.5], (), "seed 1.5: a seed is an integer >= 0"),
+        ([2, 1, 2], (), "seed 2 given twice"),
+        ([1], "seed=3", "each variant is a list of overrides"),
+    ],
+)
+def test_bad_seeds_and_overrides_are_refused_before_any_run(
+    write_mission: Any, seeds: list[Any], overrides: Any, error: str
+) -> None:
+    with pytest.raises((ValueError, TypeError), match=error):
+        sweep(write_mission(TASKS), seeds, overrides)
+
+
+def test_a_report_of_runs_of_one_seed_twice_is_refused() -> None:
+    runs = [_summary(0, True, 100, 0.9)]
+    with pytest.raises(ValueError, match="seed 0 given twice"):
+        report(runs + runs, "follow")
 
 
 def test_ray_gives_the_summaries_of_the_pool(write_mission: Any, tmp_path: Any) -> None:

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import difflib
 import math
+import numbers
 from collections.abc import Iterable
 from dataclasses import dataclass
 from typing import Annotated, Literal
@@ -63,6 +64,13 @@ class Problem:
     path: Path
     message: str
     warning: bool = False
+
+
+def check_seed(seed: object) -> int:
+    """``seed`` as an int, or ValueError: a run's seed is an integer >= 0 (numpy's too)."""
+    if isinstance(seed, bool) or not isinstance(seed, numbers.Integral) or seed < 0:
+        raise ValueError(f"seed {seed!r}: a seed is an integer >= 0")
+    return int(seed)
 
 
 def plural(n: int, noun: str) -> str:

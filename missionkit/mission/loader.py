@@ -290,6 +290,8 @@ class _Parsed(NamedTuple):
 
 def _parsed(path: str | FsPath, overrides: Sequence[str | Override]) -> _Parsed:
     """The text, data and marks of the file, with the overrides applied, and their problems."""
+    if isinstance(overrides, str):  # a str is a Sequence[str] too: of its characters
+        raise TypeError("overrides is a list of PATH=VALUE strings, not one string")
     text, data, source = parse_file(FsPath(path), str(path))
     profile = is_profile_data(data)
     diagnostics: list[Diagnostic] = []
@@ -390,6 +392,32 @@ def _parse_override(given: Override) -> _Override:
         message = f"expected PATH=VALUE (e.g. {example}), got {text!r}"
         raise MissionInvalid(_fail(option, 1, (), message))
     path_text, value_text = text.split("=", 1)
+    placed = _path_segments(path_text)
+    if isinstance(placed, int):
+        message = f"empty name in the path '{path_text}'"
+        raise MissionInvalid(_fail(option, placed, (path_text,), message))
+    segments, cols = placed
+    try:
+        offset = len(path_text) + 1 if given.value_col is None else given.value_col - 1
+        value, source = parse_text(value_text, option, document=False, col_offset=offset)
+    except MissionInvalid as e:  # the value is not YAML: say which field it was for
+        raise MissionInvalid(
+            [dataclasses.replace(d, path=".".join(segments)) for d in e.diagnostics]
+        ) from None
+    return _Override(option, tuple(segments), tuple(cols), value, source)
+
+
+def override_path(text: str) -> str | None:
+    """The field a ``PATH=VALUE`` override sets, dotted (``tasks[1].x`` is ``tasks.1.x``),
+    or None if it names none: two overrides of one field are told apart from others."""
+    path_text, eq, _ = text.partition("=")
+    placed = _path_segments(path_text)
+    return ".".join(placed[0]) if eq and not isinstance(placed, int) else None
+
+
+def _path_segments(path_text: str) -> tuple[list[str], list[int]] | int:
+    """An override's path as its segments and each one's 1-based column, or the column of
+    an empty segment."""
     segments: list[str] = []
     cols: list[int] = []
     col = 1
@@ -397,9 +425,7 @@ def _parse_override(given: Override) -> _Override:
         segment = raw.strip()
         start = col + len(raw) - len(raw.lstrip())
         if not segment:
-            raise MissionInvalid(
-                _fail(option, col, (path_text,), f"empty name in the path '{path_text}'")
-            )
+            return col
         # tasks[1] is tasks.1, as a diagnostic's path would be written in Python
         indexed = _INDEXED.fullmatch(segment)
         if indexed:
@@ -414,14 +440,7 @@ def _parse_override(given: Override) -> _Override:
             segments.append(segment)
             cols.append(start)
         col += len(raw) + 1
-    try:
-        offset = len(path_text) + 1 if given.value_col is None else given.value_col - 1
-        value, source = parse_text(value_text, option, document=False, col_offset=offset)
-    except MissionInvalid as e:  # the value is not YAML: say which field it was for
-        raise MissionInvalid(
-            [dataclasses.replace(d, path=".".join(segments)) for d in e.diagnostics]
-        ) from None
-    return _Override(option, tuple(segments), tuple(cols), value, source)
+    return segments, cols
 
 
 def _apply_override(data: dict[str, Any], source: SourceMap, ov: _Override) -> list[Diagnostic]:
