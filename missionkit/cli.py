@@ -997,6 +997,8 @@ def show(
 ) -> None:
     """Show an earlier run's summary or sweep's report, as `run` and `sweep` do at their end
     (exit 2 if there is none)."""
+    from missionkit.telemetry import read_text
+
     path = run_dir
     if run_dir.is_dir():
         sweep_report = run_dir / "report.json"
@@ -1005,7 +1007,7 @@ def show(
         print_plain(f"{run_dir}: not a run or sweep directory, nor a summary or report", err)
         raise typer.Exit(EXIT_INVALID)
     try:
-        summary = json.loads(path.read_text(encoding="utf-8"))
+        summary = json.loads(read_text(path))
     except FileNotFoundError:
         print_plain(_not_found(run_dir, "summary.json", "run"), err)
         raise typer.Exit(EXIT_INVALID) from None
@@ -1174,7 +1176,7 @@ def _runs_to_plot(given: list[Path]) -> list[Path]:
 def _read_sweep(path: Path) -> tuple[dict[str, Any], list[dict[str, Any]]]:
     """A sweep directory's (or its ``report.json``'s) report and its runs' summaries, or
     exit 2 saying why not."""
-    from missionkit.telemetry import read_json_lines
+    from missionkit.telemetry import read_json_lines, read_text
 
     directory = path.parent if path.name == "report.json" and path.is_file() else path
     _not_a_grid([directory], "compare two of them, or read its report with `missionkit show`")
@@ -1182,7 +1184,7 @@ def _read_sweep(path: Path) -> tuple[dict[str, Any], list[dict[str, Any]]]:
         print_plain(f"{path}: not a sweep directory, nor its report.json", err)
         raise typer.Exit(EXIT_INVALID)
     try:
-        report = json.loads((directory / "report.json").read_text(encoding="utf-8"))
+        report = json.loads(read_text(directory / "report.json"))
         runs = read_json_lines(directory / "summaries.jsonl")
     except FileNotFoundError as e:
         print_plain(_not_found(directory, Path(str(e.filename)).name, "sweep"), err)
@@ -1208,9 +1210,11 @@ def _read_sweep(path: Path) -> tuple[dict[str, Any], list[dict[str, Any]]]:
 def _not_a_grid(directories: list[Path], instead: str) -> None:
     """Exit 2 if one of ``directories`` is a ``--vary`` sweep's, whose runs are in its
     variants' sweep directories, saying which they are and what to do ``instead``."""
+    from missionkit.telemetry import read_text
+
     for directory in directories:
         try:
-            doc = json.loads((directory / "report.json").read_text(encoding="utf-8"))
+            doc = json.loads(read_text(directory / "report.json"))
             names = [v["dir"] for v in doc["variants"]]
         except (OSError, UnicodeDecodeError, ValueError, TypeError, KeyError):
             continue

@@ -38,6 +38,7 @@ from missionkit.telemetry import (
     read_json_lines,
     read_mission_data,
     read_telemetry,
+    read_text,
     state_names,
 )
 
@@ -662,7 +663,7 @@ def _events(path: Path) -> list[dict[str, Any]]:
 def _seed(path: Path) -> int | None:
     """The run's seed from its summary (None before the summary is written)."""
     try:
-        seed = json.loads(path.read_text(encoding="utf-8")).get("seed")
+        seed = json.loads(read_text(path)).get("seed")
     except (OSError, UnicodeDecodeError, ValueError, AttributeError):
         return None
     return seed if isinstance(seed, int) else None

@@ -154,9 +154,22 @@ class RunDirectory:
                 f.close()
 
 
+def regular(path: Path) -> Path:
+    """``path``, or OSError if it is there but no regular file: a device or a pipe (a link
+    to /dev/zero for a run's file) would be read without end."""
+    if path.exists() and not path.is_file():
+        raise OSError(errno.EINVAL, "not a regular file", str(path))
+    return path
+
+
+def read_text(path: Path) -> str:
+    """A run's or a sweep's file as text (OSError as :func:`regular` says, or unreadable)."""
+    return regular(path).read_text(encoding="utf-8")
+
+
 def read_telemetry(path: Path) -> dict[str, list[str]]:
     """Columns of a ``telemetry.csv`` as lists of strings (tests and figures convert)."""
-    with open(path, newline="", encoding="utf-8") as f:
+    with open(regular(path), newline="", encoding="utf-8") as f:
         reader = csv.reader(f)
         header = next(reader)
         cols: dict[str, list[str]] = {h: [] for h in header}
@@ -172,7 +185,7 @@ def read_json_lines(path: Path) -> list[Any]:
     """A JSON-lines file written as a run or sweep went (``events.jsonl``,
     ``summaries.jsonl``), up to a line cut short by the crash or signal that stopped it."""
     values = []
-    for line in path.read_text(encoding="utf-8").splitlines():
+    for line in read_text(path).splitlines():
         try:
             values.append(json.loads(line))
         except ValueError:
@@ -186,7 +199,7 @@ def read_mission_data(path: Path) -> dict[str, Any]:
     import yaml
 
     try:
-        data = yaml.safe_load(path.read_text(encoding="utf-8"))
+        data = yaml.safe_load(read_text(path))
     except (OSError, UnicodeDecodeError, yaml.YAMLError):
         return {}
     return data if isinstance(data, dict) else {}

@@ -328,6 +328,34 @@ def test_show_policy_tells_what_each_learned_dof_does(write_mission: Any, tmp_pa
     assert invoke("show", out)[1] in output
 
 
+@pytest.mark.parametrize(
+    ("name", "command"),
+    [
+        ("summary.json", ["show"]),
+        ("events.jsonl", ["show", "--events"]),
+        ("telemetry.csv", ["plot"]),
+        ("mission.yaml", ["plot"]),  # optional: the figures go without the tank's outline
+    ],
+)
+def test_a_run_file_that_is_a_device_is_never_read(
+    write_mission: Any, tmp_path: Path, name: str, command: list[str]
+) -> None:
+    """A link to /dev/zero would be read without end: said and refused instead."""
+    out = tmp_path / "run"
+    assert invoke("run", write_mission(), "--out", out, "--quiet")[0] == 0
+    (out / name).unlink()
+    (out / name).symlink_to("/dev/zero")
+    args = [sys.executable, "-m", "missionkit", command[0], str(out), *command[1:]]
+    done = subprocess.run(args, capture_output=True, timeout=60)
+    stderr = done.stderr.decode()
+    assert "Traceback" not in stderr
+    if name == "mission.yaml":
+        assert done.returncode == 0, stderr
+    else:
+        assert done.returncode == 2, stderr
+        assert "not a regular file" in stderr or "no telemetry.csv: not a run" in stderr
+
+
 def test_a_run_whose_reader_goes_away_runs_on_to_its_end(
     write_mission: Any, tmp_path: Path
 ) -> None:
