@@ -389,12 +389,17 @@ def run(
     # Building the learners loads their compiled kernels; the first time on a machine
     # numba compiles them (~15 s), and a person should see why nothing moves yet.
     preparing = "preparing the run (the first run on a machine compiles the learner)"
-    try:
-        with contextlib.nullcontext() if quiet else out.status(preparing):
+    try:  # a signal while it compiles ends it too, as Ctrl-C does
+        with (
+            _on_signals(_interrupted),
+            contextlib.nullcontext() if quiet else out.status(preparing),
+        ):
             options = RunOptions(seed, target, realtime, weights, out_claimed=True)
             mission_run = MissionRun(loaded, options)
-    except BaseException as e:  # Ctrl-C while it compiles too
+    except BaseException as e:
         _unclaim(target, made)  # claimed above and still empty: a run never started leaves none
+        if isinstance(e, KeyboardInterrupt):
+            raise typer.Exit(EXIT_CODES["interrupted"]) from None
         if not isinstance(e, OSError | ValueError):
             raise
         print_plain(f"--weights: {e}" if isinstance(e, WeightsError) else f"{file}: {e}", err)
@@ -420,6 +425,11 @@ def run(
     raise typer.Exit(code)
 
 
+def _interrupted(signum: int, frame: object) -> None:
+    """SIGTERM as SIGINT is: a KeyboardInterrupt (before a run has begun to write)."""
+    raise KeyboardInterrupt
+
+
 def _claim_out(out_dir: Path | None, default_name: str, what: str) -> tuple[Path, Path]:
     """The new directory of a run or a sweep, made now (so that two started at once never
     share one): ``--out``'s, or ``runs/<default_name>-<timestamp>/``; and the topmost
@@ -442,7 +452,8 @@ def _claim_out(out_dir: Path | None, default_name: str, what: str) -> tuple[Path
         if out_dir is not None and isinstance(e, FileExistsError) and os.path.lexists(out_dir):
             print_plain(f"--out: {out_dir} already exists; a {what} never overwrites one", err)
         else:
-            print_plain(f"--out: cannot create {out_dir or 'runs/'}: {_why(e)}", err)
+            where = out_dir or "runs/ (where a run goes without --out)"
+            print_plain(f"--out: cannot create {where}: {_why(e)}", err)
     raise typer.Exit(EXIT_INVALID)
 
 
@@ -1329,6 +1340,9 @@ def _run_viewed(mission_run: Any, quiet: bool) -> Any:
 
 def main() -> None:
     """Console-script entry point."""
+    for name in ("stdout", "stderr"):  # closed (`>&-`): Python has no stream, we write nowhere
+        if getattr(sys, name) is None:
+            setattr(sys, name, open(os.devnull, "w", encoding="utf-8"))  # noqa: SIM115
     for stream in (sys.stdout, sys.stderr):
         # A file name or a message the terminal cannot encode must not become a traceback.
         if isinstance(stream, io.TextIOWrapper):

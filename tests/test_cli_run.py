@@ -356,6 +356,15 @@ def test_a_run_file_that_is_a_device_is_never_read(
         assert "not a regular file" in stderr or "no telemetry.csv: not a run" in stderr
 
 
+def test_a_command_with_its_output_closed_does_its_work(tmp_path: Path) -> None:
+    """``missionkit tree ... >&-``: no stream to write to is no traceback (Python gives
+    such a process no sys.stdout at all)."""
+    mission = Path(__file__).parent.parent / "missions" / "uris_follow.yaml"
+    args = [sys.executable, "-m", "missionkit", "tree", str(mission), "--format", "dot"]
+    done = subprocess.run(args, stderr=subprocess.PIPE, preexec_fn=lambda: os.close(1))
+    assert done.returncode == 0 and b"Traceback" not in done.stderr, done.stderr.decode()
+
+
 def test_a_run_whose_reader_goes_away_runs_on_to_its_end(
     write_mission: Any, tmp_path: Path
 ) -> None:
@@ -863,7 +872,8 @@ def test_an_out_directory_that_cannot_be_made_exits_2(
     (tmp_path / "runs").symlink_to(tmp_path / "nowhere")
     for command in ("run", "sweep"):  # once, a search for a free name that never ended
         code, output = invoke(command, path, "--quiet")
-        assert code == 2 and "--out: cannot create runs/: File exists" in output
+        assert code == 2
+        assert "--out: cannot create runs/ (where a run goes without --out): File exists" in output
 
 
 def test_a_run_stopped_before_it_starts_leaves_no_directory(
@@ -879,13 +889,21 @@ def test_a_run_stopped_before_it_starts_leaves_no_directory(
     monkeypatch.setattr(MissionRun, "__init__", interrupted)
     path = write_mission()
     code, _ = invoke("run", path, "--out", tmp_path / "nest" / "a" / "run", "--quiet")
-    assert code != 0 and not (tmp_path / "nest").exists()  # nor the parents made for it
+    assert code == 130 and not (tmp_path / "nest").exists()  # nor the parents made for it
     (tmp_path / "kept").mkdir()
     code, _ = invoke("run", path, "--out", tmp_path / "kept" / "run", "--quiet")
     assert code != 0 and [*tmp_path.joinpath("kept").iterdir()] == []  # a parent of the user's
     monkeypatch.chdir(tmp_path)
     code, _ = invoke("run", path, "--quiet")
     assert code != 0 and not (tmp_path / "runs").exists()
+
+    def terminated(self: MissionRun, *args: Any) -> None:  # `kill` while it compiles
+        os.kill(os.getpid(), signal.SIGTERM)
+        time.sleep(5)  # the handler interrupts this
+
+    monkeypatch.setattr(MissionRun, "__init__", terminated)
+    code, _ = invoke("run", path, "--out", tmp_path / "term", "--quiet")
+    assert code == 130 and not (tmp_path / "term").exists()
 
 
 def test_missing_mission_file_exits_2(tmp_path: Path) -> None:
