@@ -409,7 +409,9 @@ def run(
         try:
             result = _run_viewed(mission_run, quiet)
         except OSError as e:
-            print_plain(f"{target}: the run stopped: writing its files failed: {_why(e)}", err)
+            if mission_run.final_summary is not None and not quiet:  # shown, if not saved
+                _print_summary(mission_run.final_summary, target)
+            print_plain(f"{target}: writing the run's files failed: {_why(e)}", err)
             raise typer.Exit(EXIT_CODES["failure"]) from None
         if not quiet:
             _print_summary(result.summary, target)

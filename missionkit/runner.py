@@ -208,6 +208,8 @@ class MissionRun:
         self.task_results: list[dict[str, Any]] = []
         self.restarts = 0  # times a failed task sent the mission back (its on_failure)
         self.error: str | None = None  # what crashed the run ("Type: message"), if it did
+        #: the summary of the run once it has ended, even if writing it failed (to be shown)
+        self.final_summary: dict[str, Any] | None = None
         self._restarts: dict[int, int] = {}  # task index -> how often it did
         #: DOF -> (the task whose start relearns it, the restart that asked for it)
         self._pending_relearn: dict[str, tuple[int, int]] = {}
@@ -544,7 +546,7 @@ class MissionRun:
             raise
         finally:
             self.layer.set_background(False)
-            summary = self.summary(outcome)
+            summary = self.final_summary = self.summary(outcome)
             if self.dir is not None:
                 # each file is written even if one before it fails (a full disk loses the
                 # weights, not the summary); the first error is the one raised

@@ -813,9 +813,20 @@ def test_a_write_failure_mid_run_exits_1_with_the_files_so_far(
     out = tmp_path / "run"
     code, output = invoke("run", write_mission(), "--out", out, "--quiet")
     assert code == 1, output
-    assert "writing its files failed: No space left on device" in output
+    assert "writing the run's files failed: No space left on device" in output
     assert len(read_telemetry(out / "telemetry.csv")["t"]) == 5
     assert summary(out)["outcome"] == "failure"
+    # the summary that cannot be saved is shown all the same (not with --quiet)
+    from missionkit.telemetry import RunDirectory as Files
+
+    def full(self: Files, values: Any) -> None:
+        raise OSError(28, "No space left on device")
+
+    monkeypatch.setattr(Files, "summary", full)
+    code, output = invoke("run", write_mission(), "--out", tmp_path / "shown")
+    assert code == 1 and "tiny  seed 0  failure" in output, output
+    assert "writing the run's files failed: No space left on device" in output
+    assert not (tmp_path / "shown" / "summary.json").exists()
 
 
 @pytest.mark.parametrize("kind", ["file", "missing", "empty_dir", "garbage", "truncated", "misfit"])
