@@ -834,8 +834,11 @@ def _sweep_into(
         except KeyboardInterrupt:  # the runs started end, and are kept: none starts
             if status is not None:
                 status.update(f"{done}/{total} runs done; stopping: the runs started end first")
-            for variant, summary in after_interrupt(results):
-                record(variant, summary)
+            try:
+                for variant, summary in after_interrupt(results):
+                    record(variant, summary)
+            except OSError as e:  # as below: said, and the runs so far reported
+                print_plain(f"the sweep stopped after {done} of {total} runs: {_why(e)}", err)
             return runs, INTERRUPTED
         except WorkerDied:  # a worker killed (out of memory, kill -9): cut short
             print_plain(
