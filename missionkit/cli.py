@@ -1354,6 +1354,12 @@ def main() -> None:
             stream.reconfigure(errors="replace")
     try:
         app(prog_name="missionkit")
+    except OSError as e:  # what the commands do not take: their output (stdout on a full disk)
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())  # what is left in its buffer goes nowhere
+        with contextlib.suppress(OSError):
+            print(f"missionkit: cannot write its output: {_why(e)}", file=sys.stderr)
+        raise SystemExit(1) from None
     finally:
         # The command is over, its files written: a Ctrl-C pressed again as it exits must
         # not end it in a traceback (the run and sweep commands take them until here).

@@ -188,6 +188,18 @@ def test_a_profile_file_is_validated_as_a_profile(tmp_path: Path) -> None:
     assert out.splitlines() == ["--set:1:1: world: unknown key 'world'"]
 
 
+@pytest.mark.skipif(not Path("/dev/full").exists(), reason="needs Linux's /dev/full")
+@pytest.mark.parametrize("args", [["schema"], ["validate", str(SHIPPED[0])]])
+def test_output_that_cannot_be_written_is_said_not_a_traceback(args: list[str]) -> None:
+    with open("/dev/full", "w") as full:
+        done = subprocess.run(
+            [sys.executable, "-m", "missionkit", *args], stdout=full, stderr=subprocess.PIPE
+        )
+    stderr = done.stderr.decode()
+    assert done.returncode == 1, stderr
+    assert stderr == "missionkit: cannot write its output: No space left on device\n"
+
+
 def test_schema_out_never_overwrites_what_is_not_a_schema(tmp_path: Path) -> None:
     mission = tmp_path / "mine.yaml"
     mission.write_text(SHIPPED[0].read_text(encoding="utf-8"), encoding="utf-8")
