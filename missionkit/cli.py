@@ -261,14 +261,14 @@ def schema(
 
 def _is_schema_or_absent(path: Path) -> bool:
     """Whether writing a schema to ``path`` loses nothing: no file there, or one of
-    missionkit's schemas (written before, to be brought up to date). A device, a pipe or a
-    big file is none, and is not read."""
+    missionkit's schemas (written before, to be brought up to date). A device or a pipe is
+    none, and is not read."""
+    from missionkit.telemetry import read_text
+
     if not path.exists() and not path.is_symlink():
         return True
     try:
-        if not path.is_file() or path.stat().st_size > 4 * 2**20:
-            return False
-        data = json.loads(path.read_text(encoding="utf-8"))
+        data = json.loads(read_text(path))
     except (OSError, UnicodeDecodeError, ValueError):  # another kind of file
         return False
     return isinstance(data, dict) and str(data.get("$id", "")).startswith(SCHEMA_ID_PREFIX)
@@ -1355,8 +1355,7 @@ def main() -> None:
     try:
         app(prog_name="missionkit")
     except OSError as e:  # what the commands do not take: their output (stdout on a full disk)
-        devnull = os.open(os.devnull, os.O_WRONLY)
-        os.dup2(devnull, sys.stdout.fileno())  # what is left in its buffer goes nowhere
+        out.on_broken_pipe()  # what is left in its buffer goes nowhere
         with contextlib.suppress(OSError):
             print(f"missionkit: cannot write its output: {_why(e)}", file=sys.stderr)
         raise SystemExit(1) from None
