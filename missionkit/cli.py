@@ -69,13 +69,36 @@ def _main(
 class _Console(Console):
     """A console whose reader may go away (``missionkit run ... | head``): from then on its
     output is dropped, and the command carries on to its end and its own exit code. Rich's
-    own exits 1 at once, which in a run is a crash and in this CLI means a task failed."""
+    own exits 1 at once, which in a run is a crash and in this CLI means a task failed.
+    Output that cannot be written (``> /dev/full``, a full disk) is dropped the same way, so
+    that a run whose files are fine is not a crash, and kept in :attr:`lost` for ``main``
+    to say at the end. A width of 0 (``COLUMNS=0``) is taken as none given."""
+
+    lost: OSError | None = None
+
+    def __init__(self, **kwargs: Any) -> None:
+        super().__init__(**kwargs)
+        if self.width < 1:  # COLUMNS=0: rich would print nothing at all
+            self.width = 80
 
     def on_broken_pipe(self) -> None:
         self.quiet = True
         devnull = os.open(os.devnull, os.O_WRONLY)
         os.dup2(devnull, self.file.fileno())
         os.close(devnull)
+
+    def on_write_error(self, e: OSError) -> None:
+        if isinstance(e, BrokenPipeError):
+            self.on_broken_pipe()
+            return
+        self.lost = self.lost or e
+        self.on_broken_pipe()  # what cannot be written goes nowhere from now on
+
+    def _check_buffer(self) -> None:
+        try:
+            super()._check_buffer()
+        except OSError as e:
+            self.on_write_error(e)
 
 
 # File names and messages are user text: no emoji codes, no highlighting, no wrapping.
@@ -116,14 +139,14 @@ SetOption = Annotated[
 ]
 
 
-def print_plain(line: str, console: Console = out) -> None:
+def print_plain(line: str, console: _Console = out) -> None:
     """A line exactly as given (diagnostics, JSON): rich would read markup into it."""
     if console.quiet:
         return
     try:
         print(line, file=console.file, flush=True)
-    except BrokenPipeError:
-        console.on_broken_pipe()
+    except OSError as e:
+        console.on_write_error(e)
 
 
 @app.command()
@@ -145,8 +168,7 @@ def validate(
     """Check mission files (or vehicle profile files): every problem of each, one per line
     (exit 2 if any error; warnings, legal but most likely not meant, are shown too)."""
     from missionkit.mission.errors import ProfileInvalid
-    from missionkit.mission.loader import load_file
-    from missionkit.mission.profile import VehicleProfile
+    from missionkit.mission.loader import LoadedProfile, load_file
 
     plugins = _plugin_specs()
     results: list[dict[str, Any]] = []
@@ -155,16 +177,16 @@ def validate(
         warnings: list[Diagnostic] = []
         try:
             loaded = load_file(file, overrides or (), plugins)
-            if isinstance(loaded, VehicleProfile):
-                kind = "profile"
+            if isinstance(loaded, LoadedProfile):
+                kind, p = "profile", loaded.profile
                 what = (
-                    f"vehicle profile '{loaded.name}' ({plural(len(loaded.dofs), 'DOF')}, "
-                    f"{plural(len(loaded.thrusters), 'thruster')})"
+                    f"vehicle profile '{p.name}' ({plural(len(p.dofs), 'DOF')}, "
+                    f"{plural(len(p.thrusters), 'thruster')})"
                 )
             else:
                 m = loaded.mission
                 what = f"({plural(len(m.behaviors), 'behavior')}, {plural(len(m.tasks), 'task')})"
-                warnings = list(loaded.warnings)
+            warnings = list(loaded.warnings)
             diagnostics: list[Diagnostic] = []
         except MissionInvalid as e:
             if isinstance(e, ProfileInvalid):
@@ -804,13 +826,18 @@ def _sweep_into(
     the ``summaries.jsonl`` of the variant's directory in ``dirs`` as it comes, and what
     stopped the sweep before its last run: None, :data:`INTERRUPTED` (a signal, taken by
     ``interrupt``, the handler of SIGINT and SIGTERM) or a worker process that died."""
-    from missionkit.sweep import WorkerDied, after_interrupt
+    from missionkit.sweep import NOT_STARTED, WorkerDied, after_interrupt
 
     runs: list[list[dict[str, Any]]] = [[] for _ in dirs]
     total = n_seeds * len(dirs)
     done = 0
+    cut: list[int] = []
 
     def record(variant: int, summary: dict[str, Any]) -> None:
+        if summary["outcome"] == "interrupted":  # SIGTERM in a worker: not the mission's
+            if summary.get("interrupted") != NOT_STARTED:
+                cut.append(summary["seed"])
+            return
         # the report and the file count the same runs: a signal waits till both have it
         with interrupt.held():
             runs[variant].append(summary)
@@ -839,17 +866,30 @@ def _sweep_into(
                     record(variant, summary)
             except OSError as e:  # as below: said, and the runs so far reported
                 print_plain(f"the sweep stopped after {done} of {total} runs: {_why(e)}", err)
+            except WorkerDied:  # killed meanwhile (SIGKILL after the SIGTERM): what came, kept
+                pass
+            _say_cut(cut)
             return runs, INTERRUPTED
-        except WorkerDied:  # a worker killed (out of memory, kill -9): cut short
+        except WorkerDied:  # a worker killed (out of memory, kill -9, its SIGTERM): cut short
             print_plain(
-                f"the sweep stopped after {done} of {total} runs: {WORKER_DIED} (out of memory?)",
+                f"the sweep stopped after {done} of {total} runs: {WORKER_DIED} "
+                "(out of memory, or killed?)",
                 err,
             )
+            _say_cut(cut)
             return runs, WORKER_DIED
         except OSError as e:  # summaries.jsonl (a full disk): the runs so far are reported
             print_plain(f"the sweep stopped after {done} of {total} runs: {_why(e)}", err)
             return runs, WRITE_FAILED
     return runs, None
+
+
+def _say_cut(seeds: list[int]) -> None:
+    """The runs a worker's SIGTERM cut short, which no report counts (not the mission's
+    outcome); with ``--keep-runs`` each directory is whole, its summary ``interrupted``."""
+    if seeds:
+        listed = ", ".join(map(str, sorted(set(seeds))))
+        print_plain(f"not counted, cut short by SIGTERM in their worker: seeds {listed}", err)
 
 
 @contextlib.contextmanager
@@ -1352,13 +1392,14 @@ def main() -> None:
         # A file name or a message the terminal cannot encode must not become a traceback.
         if isinstance(stream, io.TextIOWrapper):
             stream.reconfigure(errors="replace")
+    code: int | str | None = 0
     try:
         app(prog_name="missionkit")
+    except SystemExit as e:
+        code = e.code
     except OSError as e:  # what the commands do not take: their output (stdout on a full disk)
-        out.on_broken_pipe()  # what is left in its buffer goes nowhere
-        with contextlib.suppress(OSError):
-            print(f"missionkit: cannot write its output: {_why(e)}", file=sys.stderr)
-        raise SystemExit(1) from None
+        out.on_write_error(e)  # what is left in its buffer goes nowhere
+        code = 1
     finally:
         # The command is over, its files written: a Ctrl-C pressed again as it exits must
         # not end it in a traceback (the run and sweep commands take them until here).
@@ -1366,3 +1407,8 @@ def main() -> None:
 
         for s in (signal.SIGINT, signal.SIGTERM):
             signal.signal(s, signal.SIG_IGN)
+    if out.lost is not None:  # said once, at the end: the command itself ran to its end
+        with contextlib.suppress(OSError):
+            print(f"missionkit: cannot write its output: {_why(out.lost)}", file=sys.stderr)
+        code = code or 1
+    raise SystemExit(code)

@@ -17,7 +17,7 @@ import math
 import signal
 import statistics
 import threading
-from collections.abc import Generator, Iterable, Iterator, Sequence
+from collections.abc import Callable, Generator, Iterable, Iterator, Sequence
 from concurrent.futures import Future, ProcessPoolExecutor
 from concurrent.futures.process import BrokenProcessPool
 from pathlib import Path
@@ -33,6 +33,7 @@ from missionkit.mission.models import (
 
 if TYPE_CHECKING:
     from missionkit.mission.loader import LoadedMission
+    from missionkit.runner import MissionRun
 
 #: Where a sweep's runs go: processes of this machine, or Ray's workers.
 BACKENDS = ("process", "ray")
@@ -86,27 +87,27 @@ def checked_seeds(seeds: Iterable[int]) -> list[int]:
     return out
 
 
-def _summary(loaded: LoadedMission, seed: int, runs_dir: Path | None) -> dict[str, Any]:
+def _summary(
+    loaded: LoadedMission,
+    seed: int,
+    runs_dir: Path | None,
+    made: Callable[[MissionRun], None] | None = None,
+) -> dict[str, Any]:
     """The run's summary; a run that crashed (a bug) is a run that did not succeed, with
-    its error, so that one seed does not lose the sweep the others."""
+    its error, so that one seed does not lose the sweep the others. ``made`` is given the
+    run before it starts (a pool worker's SIGTERM handler stops it)."""
     from missionkit.runner import MissionRun, RunOptions
 
     out = None if runs_dir is None else run_dir(runs_dir, seed)
     run = MissionRun(loaded, RunOptions(seed=seed, out=out))
+    if made is not None:
+        made(run)
     try:
         return run.run().summary
     except Exception as e:
         summary = run.summary("failure")
         summary["error"] = f"{type(e).__name__}: {e}"
         return summary
-
-
-def _ignore_signals() -> None:
-    """Workers leave Ctrl-C to the parent, which stops the sweep between runs; SIGTERM ends
-    them at once, as the pool's ``terminate()`` of a broken pool needs (not the handler of
-    the CLI they were forked inside of)."""
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-    signal.signal(signal.SIGTERM, signal.SIG_DFL)
 
 
 def iter_sweep(
@@ -189,16 +190,58 @@ class _Job(NamedTuple):
 
 #: A pool worker's copy of the sweep's loaded missions, one per variant (_start_worker).
 _WORKER_MISSIONS: list[LoadedMission] = []
+#: The run a pool worker has in hand, if any (_run_job), for its SIGTERM handler.
+_WORKER_RUN: list[MissionRun] = []
+#: Set in a pool worker by SIGTERM: it starts no run, and leaves (_worker_terminated).
+_WORKER_LEAVING = threading.Event()
+#: How long a worker told to leave waits for the pool's own "stop" before it goes.
+LEAVE_GRACE_S = 2.0
+#: What a worker told to leave hands back for a run it did not start: dropped, as the
+#: parent drops the runs a signal cut short.
+NOT_STARTED = "not started"
 
 
 def _start_worker(loaded: list[LoadedMission]) -> None:
-    """A pool worker gets the missions once, as loaded before any run, not their file."""
-    _ignore_signals()
+    """A pool worker gets the missions once, as loaded before any run, not their file.
+    Ctrl-C is the parent's, which stops the sweep between runs (a terminal's goes to the
+    whole group); SIGTERM is the worker's own (_worker_terminated)."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, _worker_terminated)
     _WORKER_MISSIONS[:] = loaded
 
 
+def _worker_terminated(signum: int, frame: object) -> None:
+    """SIGTERM (a scheduler ending the job's whole process group, or the pool's
+    ``terminate()`` of a broken pool): the run in hand ends at its next step as
+    ``interrupted``, its files whole, and is handed back; no other starts; the worker leaves
+    once the pool stops it, or :data:`LEAVE_GRACE_S` later at the latest (a broken pool waits
+    for its workers to exit, and never stops them)."""
+    if _WORKER_LEAVING.is_set():
+        return
+    _WORKER_LEAVING.set()
+    for run in _WORKER_RUN:
+        run.request_stop()
+    import os
+
+    leave = threading.Timer(LEAVE_GRACE_S, os._exit, (128 + signum,))
+    leave.daemon = True
+    leave.start()
+
+
 def _run_job(job: _Job) -> dict[str, Any]:
-    return _summary(_WORKER_MISSIONS[job.variant], job.seed, job.runs_dir)
+    if _WORKER_LEAVING.is_set():
+        return {"outcome": "interrupted", "seed": job.seed, "interrupted": NOT_STARTED}
+    try:
+        return _summary(_WORKER_MISSIONS[job.variant], job.seed, job.runs_dir, _hold)
+    finally:
+        _WORKER_RUN.clear()
+
+
+def _hold(run: MissionRun) -> None:
+    """The run in hand, where SIGTERM finds it; one made as SIGTERM came is stopped too."""
+    _WORKER_RUN[:] = [run]
+    if _WORKER_LEAVING.is_set():
+        run.request_stop()
 
 
 def after_interrupt(results: Generator[T, None, None]) -> Iterator[T]:

@@ -356,6 +356,25 @@ def test_a_run_file_that_is_a_device_is_never_read(
         assert "not a regular file" in stderr or "no telemetry.csv: not a run" in stderr
 
 
+def test_ctrl_c_while_the_cli_is_imported_exits_130(monkeypatch: pytest.MonkeyPatch) -> None:
+    """The command's first tenths of a second are imports (typer, rich, pydantic): a Ctrl-C
+    there is an interruption as any other, not a traceback."""
+    import importlib.abc
+
+    from missionkit.__main__ import main
+
+    class Interrupting(importlib.abc.MetaPathFinder):
+        def find_spec(self, name: str, path: object, target: object = None) -> None:
+            if name == "missionkit.cli":
+                raise KeyboardInterrupt
+
+    monkeypatch.delitem(sys.modules, "missionkit.cli")
+    monkeypatch.setattr(sys, "meta_path", [Interrupting(), *sys.meta_path])
+    with pytest.raises(SystemExit) as e:
+        main()
+    assert e.value.code == 130
+
+
 def test_a_command_with_its_output_closed_does_its_work(tmp_path: Path) -> None:
     """``missionkit tree ... >&-``: no stream to write to is no traceback (Python gives
     such a process no sys.stdout at all)."""
@@ -389,6 +408,29 @@ def test_a_run_whose_reader_goes_away_runs_on_to_its_end(
     assert b"Traceback" not in stderr and b"Exception ignored" not in stderr
     s = summary(out)
     assert s["outcome"] == "success" and [t["name"] for t in s["tasks"]] == ["first", "second"]
+
+
+@pytest.mark.skipif(not Path("/dev/full").exists(), reason="needs Linux's /dev/full")
+def test_a_run_whose_output_cannot_be_written_runs_to_its_end_and_says_so(
+    write_mission: Any, tmp_path: Path
+) -> None:
+    """``missionkit run ... > /dev/full``: the display's writes fail from the first, but the
+    run's files are fine: the run ends as it would have (it was a crash of the run, "writing
+    the run's files failed"), and what was lost is said once, with exit 1."""
+    hold = {"idle": ["target_following.yaw", "target_following.x"]}
+    path = write_mission([{"name": "first", **hold, "until": [{"duration": 3}]}])
+    out = tmp_path / "run"
+    with open("/dev/full", "w") as full:
+        done = subprocess.run(
+            [sys.executable, "-m", "missionkit", "run", str(path), "--out", str(out)],
+            stdout=full,
+            stderr=subprocess.PIPE,
+        )
+    stderr = done.stderr.decode()
+    assert done.returncode == 1, stderr
+    assert stderr == "missionkit: cannot write its output: No space left on device\n"
+    s = summary(out)
+    assert s["outcome"] == "success" and s["tasks"][0]["outcome"] == "success"
 
 
 def test_the_policy_view_reads_a_state_outside_the_cameras_coding_across_its_samples() -> None:
@@ -652,11 +694,19 @@ def session_processes(sid: int) -> list[int]:
 
 
 def interrupt(
-    args: list[str], path: Path, lines: int, signum: int, limit: float = 60, times: int = 1
+    args: list[str],
+    path: Path,
+    lines: int,
+    signum: int,
+    limit: float = 60,
+    times: int = 1,
+    group: bool = False,
+    stderr_to: list[bytes] | None = None,
 ) -> bytes:
     """Run ``args``, send ``signum`` (``times`` times, 50 ms apart: a user pressing Ctrl-C
-    again) once ``path`` has more than ``lines`` lines, and return its stdout; it must exit
-    130 without a traceback, leaving no process of its own behind."""
+    again; with ``group``, to its whole process group, as a job scheduler ends a job) once
+    ``path`` has more than ``lines`` lines, and return its stdout (its stderr appended to
+    ``stderr_to``); it must exit 130 without a traceback, leaving no process behind."""
     env = {**os.environ, "OMP_NUM_THREADS": "1"}
     proc = subprocess.Popen(
         args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=env, start_new_session=True
@@ -668,7 +718,10 @@ def interrupt(
                 pytest.fail(f"no {lines} lines in {path} ({proc.poll()}): {proc.communicate()}")
             time.sleep(0.05)
         for _ in range(times):
-            proc.send_signal(signum)
+            if group:
+                os.killpg(proc.pid, signum)
+            else:
+                proc.send_signal(signum)
             time.sleep(0.05)
         try:
             stdout, stderr = proc.communicate(timeout=60)
@@ -694,6 +747,8 @@ def interrupt(
     assert proc.returncode == 130, stderr.decode()
     assert b"Traceback" not in stdout + stderr and b"Exception ignored" not in stderr
     assert not left, f"processes left running: {left}"
+    if stderr_to is not None:
+        stderr_to.append(stderr)
     return stdout
 
 

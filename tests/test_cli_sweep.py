@@ -253,6 +253,36 @@ def test_an_interrupted_sweep_keeps_the_runs_it_waited_for(
         assert s["outcome"] == "success"
 
 
+def test_sigterm_to_the_whole_group_cuts_the_runs_short_whole_and_uncounted(
+    write_mission: Any, tmp_path: Path
+) -> None:
+    """A job scheduler's SIGTERM reaches every process of the sweep: each worker's run ends
+    at its next step as interrupted, its directory whole, and none starts; the report holds
+    the runs done, not those cut short (an interruption is not the mission's outcome), and
+    says which were cut."""
+    path = write_mission([SHORT[0], {**SHORT[1], "until": [{"duration": 40}]}])
+    out = tmp_path / "s"
+    args = [sys.executable, "-m", "missionkit", "sweep", str(path), "--seeds", "0-99"]
+    args += ["--workers", "2", "--out", str(out), "--quiet", "--format", "json", "--keep-runs"]
+    stderr: list[bytes] = []
+    stdout = interrupt(
+        args, out / "summaries.jsonl", 0, signal.SIGTERM, limit=120, group=True, stderr_to=stderr
+    )
+    doc = json.loads(stdout)
+    assert doc["interrupted"] is True and 1 <= len(doc["seeds"]) < 100
+    assert doc["seeds"] == [r["seed"] for r in lines(out / "summaries.jsonl")]
+    kept = {int(d.name[5:]): d for d in (out / "runs").iterdir()}
+    summaries = {s: json.loads((d / "summary.json").read_text()) for s, d in kept.items()}
+    cut = sorted(s for s, run in summaries.items() if run["outcome"] == "interrupted")
+    assert sorted(set(summaries) - set(cut)) == doc["seeds"]
+    assert 1 <= len(cut) <= 2  # the runs in hand (none started after)
+    for seed in cut:  # cut short, whole: the telemetry has every step the summary counts
+        rows = (kept[seed] / "telemetry.csv").read_text().splitlines()
+        assert len(rows) - 1 == summaries[seed]["steps"]
+    said = ", ".join(map(str, cut))
+    assert f"not counted, cut short by SIGTERM in their worker: seeds {said}" in stderr[0].decode()
+
+
 def test_a_worker_killed_stops_the_sweep_with_the_runs_done_kept(
     write_mission: Any, tmp_path: Path
 ) -> None:

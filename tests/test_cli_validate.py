@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import os
 import re
 import subprocess
 import sys
@@ -186,6 +187,48 @@ def test_a_profile_file_is_validated_as_a_profile(tmp_path: Path) -> None:
     code, out, _ = run("validate", str(PROFILES[1]), "--set", "world.hold_depth=0.5")
     assert code == 2
     assert out.splitlines() == ["--set:1:1: world: unknown key 'world'"]
+
+
+def test_a_terminal_width_of_zero_still_shows_the_output() -> None:
+    """``COLUMNS=0`` (set by some CI runners) gave rich a width of 0: it printed nothing."""
+    env = {**os.environ, "COLUMNS": "0"}
+    done = subprocess.run(
+        [sys.executable, "-m", "missionkit", "validate", str(SHIPPED[0])],
+        capture_output=True,
+        env=env,
+    )
+    assert done.returncode == 0
+    assert done.stdout.decode().splitlines() == [f"✓ {SHIPPED[0]}: valid (3 behaviors, 4 tasks)"]
+
+
+def test_a_weight_that_is_not_mass_times_g_is_warned_of(tmp_path: Path) -> None:
+    """W = m g: a mass changed alone would leave the vehicle's net buoyancy as it was."""
+    text = PROFILES[1].read_text(encoding="utf-8")  # uris: mass 22.2, weight 217.8
+    assert "weight: 217.8 " in text
+    mine = tmp_path / "mine.yaml"
+    mine.write_text(text.replace("mass: 22.2", "mass: 30.0"), encoding="utf-8")
+    line = next(i for i, t in enumerate(text.splitlines(), 1) if t.startswith("  weight:"))
+    warning = (
+        f"{mine}:{line}:11: physics.weight: warning: 217.8 N is not mass x g (30 kg x 9.81 "
+        "m/s^2 = 294.3 N): the vehicle floats or sinks by buoyancy - weight, so a mass "
+        "changed alone leaves that as it was"
+    )
+    code, out, _ = run("validate", str(mine))
+    assert code == 0 and out.splitlines() == [
+        warning,
+        f"✓ {mine}: valid vehicle profile 'uris' (3 DOFs, 4 thrusters), 1 warning",
+    ]
+    code, out, _ = run("validate", "--strict", str(mine))
+    assert code == 2 and out.splitlines() == [warning]
+    mission = tmp_path / "m.yaml"  # a mission naming it shows it too, and still runs
+    shipped = (ROOT / "missions" / "uris_follow.yaml").read_text(encoding="utf-8")
+    mission.write_text(re.sub(r"(?m)^vehicle: uris\b", "vehicle: mine.yaml", shipped))
+    code, out, _ = run("validate", str(mission))
+    assert code == 0 and out.splitlines()[0] == warning
+    code, out, _ = run("validate", str(mine), "--set", "physics.weight=294.3")  # within 1%
+    assert code == 0 and out.splitlines() == [
+        f"✓ {mine}: valid vehicle profile 'uris' (3 DOFs, 4 thrusters)"
+    ]
 
 
 @pytest.mark.skipif(not Path("/dev/full").exists(), reason="needs Linux's /dev/full")

@@ -392,13 +392,18 @@ def test_the_stability_bounds_the_profiles_quote_are_the_checks(name: str) -> No
         assert found == pytest.approx(bound, rel=0.02), (gain, found)
 
 
+def weighs(mass: float) -> dict[str, float]:
+    """A vehicle of ``mass`` weighs m g (and floats by what URIS floats by)."""
+    return {"physics__weight": mass * 9.81, "physics__buoyancy": mass * 9.81 + 2.4}
+
+
 @pytest.mark.parametrize(
     ("case", "changes", "gain"),
     [
         # a lighter vehicle given URIS's gains is what the check is for
         ("URIS surge, kp", {}, "kp"),
-        ("5 kg, kp", {"physics__mass": 5.0, "physics__added_mass__x": 2.5}, "kp"),
-        ("2 kg, kp", {"physics__mass": 2.0, "physics__added_mass__x": 1.0}, "kp"),
+        ("5 kg, kp", {"physics__mass": 5.0, "physics__added_mass__x": 2.5, **weighs(5.0)}, "kp"),
+        ("2 kg, kp", {"physics__mass": 2.0, "physics__added_mass__x": 1.0, **weighs(2.0)}, "kp"),
         ("URIS surge, ki", {KP_X: 150.0}, "ki"),
         ("a weak kp, ki", {KP_X: 10.0}, "ki"),
     ],

@@ -97,6 +97,15 @@ class LoadedMission:
 # --------------------------------------------------------------------------- public API
 
 
+@dataclass(frozen=True)
+class LoadedProfile:
+    """A vehicle profile file validated on its own, with its warnings (legal, most likely
+    not meant)."""
+
+    profile: VehicleProfile
+    warnings: tuple[Diagnostic, ...] = ()
+
+
 def load_mission(
     path: str | FsPath,
     overrides: Sequence[str | Override] = (),
@@ -133,18 +142,19 @@ def load_file(
     path: str | FsPath,
     overrides: Sequence[str | Override] = (),
     extra_behaviors: Mapping[str, type[BaseModel]] = types.MappingProxyType({}),
-) -> LoadedMission | VehicleProfile:
+) -> LoadedMission | LoadedProfile:
     """A mission file as :func:`load_mission` loads it, or a vehicle profile file (one whose
     top level has a profile's keys and none of a mission's), validated on its own; the
-    file is read once. Raises :class:`MissionInvalid` with every problem found
+    file is read once. Raises :class:`MissionInvalid` with every error found
     (:class:`ProfileInvalid` for a profile file)."""
     parsed = _parsed(path, overrides)
     if not parsed.profile:
         return _mission(path, parsed, extra_behaviors, ())
     profile, diagnostics = _profile_from(parsed)
-    if diagnostics or profile is None:
-        raise ProfileInvalid(_ordered(diagnostics, str(path)))
-    return profile
+    errors = [d for d in diagnostics if d.severity == "error"]
+    if errors or profile is None:
+        raise ProfileInvalid(_ordered(errors, str(path)))
+    return LoadedProfile(profile, tuple(_ordered(diagnostics, str(path))))
 
 
 def is_profile_data(data: Mapping[str, Any]) -> bool:
@@ -191,8 +201,9 @@ def load_profile(ref: str, base_dir: FsPath, *, at: Mark | None = None) -> Vehic
     ``vehicle`` value). Raises :class:`MissionInvalid`.
     """
     profile, diagnostics, _ = _load_profile(ref, base_dir, at or Mark(ref, 1, 1))
-    if diagnostics or profile is None:
-        raise MissionInvalid(diagnostics)
+    errors = [d for d in diagnostics if d.severity == "error"]
+    if errors or profile is None:
+        raise MissionInvalid(errors)
     return profile
 
 

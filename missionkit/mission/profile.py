@@ -29,6 +29,11 @@ if TYPE_CHECKING:
     import numpy as np
     import numpy.typing as npt
 
+#: Standard gravity (m/s^2), as in the shipped profiles' W = m g; a weight more than
+#: WEIGHT_TOLERANCE (relative) from mass x g is warned of.
+GRAVITY = 9.81
+WEIGHT_TOLERANCE = 0.01
+
 #: The variables each sensor provides; sonql states, reward regions and conditions name them.
 CAMERA_VARIABLES: tuple[str, ...] = ("f_x", "f_y", "f_z", "df_x", "df_y", "df_z", "target_seen")
 #: What the camera reads of the target: nothing while it is out of view (the readings are
@@ -286,7 +291,18 @@ class VehicleProfile(StrictModel):
                         "do)",
                     )
                 )
-        if not out:  # the tables are complete
+        ph = self.physics
+        if abs(ph.weight - ph.mass * GRAVITY) > WEIGHT_TOLERANCE * ph.mass * GRAVITY:
+            out.append(
+                Problem(
+                    ("physics", "weight"),
+                    f"{ph.weight:g} N is not mass x g ({ph.mass:g} kg x {GRAVITY:g} m/s^2 = "
+                    f"{ph.mass * GRAVITY:.4g} N): the vehicle floats or sinks by buoyancy - "
+                    "weight, so a mass changed alone leaves that as it was",
+                    warning=True,
+                )
+            )
+        if all(p.warning for p in out):  # the tables are complete
             # the loops are judged as the simulator integrates them: not once it diverges
             out += self._stiffness_problems(columns) or self._loop_problems()
         return out
