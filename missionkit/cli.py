@@ -1178,7 +1178,7 @@ def plot(
     learned DOF its states, actions and rewards, its policy and its convergence; with
     several runs (or a sweep's), their convergence side by side (exit 2 if a directory is
     not a run's)."""
-    from missionkit.figures import NotARun, RunData, draw_convergence, draw_run
+    from missionkit.figures import NotARun, RunData, UnknownTask, draw_convergence, draw_run
 
     _not_a_grid(run_dirs, "plot one of them")
     dirs = _runs_to_plot(run_dirs)
@@ -1193,10 +1193,6 @@ def plot(
     if task is not None and (len(runs) > 1 or one_sweep):
         print_plain("--task: draws one run's part; several runs draw their convergence", err)
         raise typer.Exit(EXIT_INVALID)
-    if task is not None and task not in (names := dict.fromkeys(runs[0].columns["task"])):
-        have = ", ".join(names) or "none yet"
-        print_plain(f"--task: {runs[0].path} has no task {task!r} (it ran: {have})", err)
-        raise typer.Exit(EXIT_INVALID)
     try:
         if len(runs) == 1 and not one_sweep:
             # one task's figures apart from the whole run's, which have the same names
@@ -1206,6 +1202,9 @@ def plot(
             written = draw_convergence(runs, out_dir or Path("figures"), fmt.value)
     except OSError as e:  # where the figures go
         print_plain(f"{e.filename or out_dir or 'figures'}: cannot write: {_why(e)}", err)
+        raise typer.Exit(EXIT_INVALID) from None
+    except UnknownTask as e:
+        print_plain(f"--task: {e}", err)
         raise typer.Exit(EXIT_INVALID) from None
     except ValueError as e:  # a run's file holds what no run of missionkit writes
         print_plain(f"{run_dirs[0] if len(runs) == 1 else 'the runs'}: cannot draw: {e}", err)

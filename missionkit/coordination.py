@@ -78,12 +78,16 @@ class Response:
     action: FloatArray
 
     def __post_init__(self) -> None:
+        if isinstance(self.activation, str | bytes | bool):
+            raise ValueError(f"activation must be a number in [0, 1], got {self.activation!r}")
         a = float(self.activation)
         if not (-_ACTIVATION_SLACK <= a <= 1.0 + _ACTIVATION_SLACK):  # NaN fails too
             raise ValueError(f"activation must be in [0, 1], got {self.activation!r}")
         v = np.array(self.action, dtype=np.float64)
-        if v.ndim != 1:
-            v = v.reshape(-1)
+        if v.ndim == 0:  # a single DOF's action given as a number
+            v = v.reshape(1)
+        if v.ndim != 1 or v.size == 0:
+            raise ValueError(f"action must be a vector of one or more DOFs, got {v.tolist()}")
         n2 = float(v.dot(v))  # NaN or inf in v makes it non-finite: one op checks both
         if not math.isfinite(n2):
             if not np.isfinite(v).all():
@@ -123,7 +127,8 @@ class Response:
         )
 
     def __hash__(self) -> int:
-        return hash((self.activation, self.action.tobytes()))
+        # + 0.0 makes -0.0 0.0, which compare equal: equal responses hash alike
+        return hash((self.activation, (self.action + 0.0).tobytes()))
 
     def __repr__(self) -> str:
         return f"Response(activation={self.activation:.6g}, action={self.action.tolist()})"
@@ -170,16 +175,34 @@ def _hhcn(dominant: Response, nondominant: Response, k: int) -> Response:
     return Response._trusted(a, _limit_norm(v))
 
 
+def _check_sizes(responses: Sequence[Response], n_dofs: int) -> None:
+    for i, r in enumerate(responses):
+        if r.action.shape != (n_dofs,):
+            raise ValueError(f"response {i} has {r.action.size} DOFs, expected {n_dofs}")
+
+
 def competitive(responses: Sequence[Response], n_dofs: int) -> Response:
     """The first (highest-priority) response with activation > 0, unchanged; else inactive."""
+    _check_sizes(responses, n_dofs)
+    return _competitive(responses, n_dofs)
+
+
+def cooperative(responses: Sequence[Response], n_dofs: int) -> Response:
+    """Activation-weighted mean of the actions; activation ``min(1, sum of activations)``."""
+    _check_sizes(responses, n_dofs)
+    return _cooperative(responses, n_dofs)
+
+
+def _competitive(responses: Sequence[Response], n_dofs: int) -> Response:
+    """:func:`competitive` on inputs already checked (the coordinator checks them once)."""
     for r in responses:
         if r.activation > 0.0:
             return r
     return Response.inactive(n_dofs)
 
 
-def cooperative(responses: Sequence[Response], n_dofs: int) -> Response:
-    """Activation-weighted mean of the actions; activation ``min(1, sum of activations)``."""
+def _cooperative(responses: Sequence[Response], n_dofs: int) -> Response:
+    """:func:`cooperative` on inputs already checked."""
     total = 0.0
     v = np.zeros(n_dofs)
     for r in responses:
@@ -349,9 +372,9 @@ class TreeCoordinator(Coordinator):
                 dominant, nondominant = node.children
                 out = _hhcn(values[dominant], values[nondominant], node.k)
             elif node.kind == "competitive":
-                out = competitive([values[c] for c in node.children], self.n_dofs)
+                out = _competitive([values[c] for c in node.children], self.n_dofs)
             else:
-                out = cooperative([values[c] for c in node.children], self.n_dofs)
+                out = _cooperative([values[c] for c in node.children], self.n_dofs)
             values[node.id] = out
         self._values, self._trace = values, None
         return values[self.tree.root]

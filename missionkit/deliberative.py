@@ -15,6 +15,7 @@ from typing import Literal, NotRequired, TypedDict
 
 from missionkit.behaviors.learned import RewardWindow
 from missionkit.coordination import priority_for
+from missionkit.mission.base import plural
 from missionkit.mission.models import (
     AllCond,
     CollisionCond,
@@ -221,7 +222,7 @@ class ActiveTask:
         if isinstance(cond, DurationCond):
             return f"ran {cond.duration:g} s" if self.elapsed(t) >= cond.duration - 1e-9 else None
         if isinstance(cond, StepsCond):
-            return f"ran {cond.steps} steps" if self.steps >= cond.steps else None
+            return f"ran {plural(cond.steps, 'step')}" if self.steps >= cond.steps else None
         if isinstance(cond, ConvergedCond):
             spec, window = self._converged[id(cond)]
             if any(b in facts.acting for b in self._above.get(id(cond), ())):
@@ -231,13 +232,13 @@ class ActiveTask:
             return None
         if isinstance(cond, TargetSeenCond):
             return (
-                f"target seen for {cond.target_seen} steps"
+                f"target seen for {plural(cond.target_seen, 'step')}"
                 if self.seen_streak >= cond.target_seen
                 else None
             )
         if isinstance(cond, TargetLostCond):
             return (
-                f"target lost for {cond.target_lost} steps"
+                f"target lost for {plural(cond.target_lost, 'step')}"
                 if self.lost_streak >= cond.target_lost
                 else None
             )

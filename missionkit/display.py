@@ -208,9 +208,15 @@ def summary_table(summary: dict[str, Any]) -> Group:
     for ref, d in summary["learning"].items():
         conv = d["iterations_to_converge"]
         adapted = d["adapting_iterations"]
+        if conv is not None:
+            converged = f"{conv} it."
+        elif d["learning_iterations"]:
+            converged = "not converged"
+        else:  # a greedy DOF's rewards may end a task on convergence: its learning is not here
+            converged = "did not learn" + (" (from --weights)" if summary.get("weights") else "")
         learn.add_row(
             ref,
-            ("not converged" if conv is None else f"{conv} it.")
+            converged
             + (f" (relearned {d['relearned']}x)" if d.get("relearned") else "")
             + "".join(f"\ndiverged at {e['t']:.1f} s" for e in d.get("divergences", ())),
             f"{d['learning_iterations']} it.",

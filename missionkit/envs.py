@@ -48,7 +48,7 @@ except ImportError as e:  # an optional dependency: say which extra brings it
         "missionkit.envs needs gymnasium: pip install 'missionkit[rl]' (or gymnasium)"
     ) from e
 
-from missionkit.mission.base import did_you_mean
+from missionkit.mission.base import check_seed, did_you_mean
 from missionkit.mission.loader import LoadedMission, load_mission
 from missionkit.mission.models import SonqlBehavior, SonqlDof
 from missionkit.runner import MissionRun, RunOptions
@@ -211,9 +211,17 @@ class DofEnv(gymnasium.Env[np.ndarray, np.int64]):
             -np.inf, np.inf, shape=(len(self.state_names),), dtype=np.float32
         )
         self.out = None if out is None else Path(out)
-        self.max_sim_time = max_sim_time
+        if self.out is not None and self.out.is_dir():
+            taken = sorted(p.name for p in self.out.glob("episode-*"))
+            if taken:  # reset() would find its episode-1 there (a notebook cell run again)
+                raise FileExistsError(
+                    f"{self.out} already holds episodes ({', '.join(taken[:3])}"
+                    f"{', ...' if len(taken) > 3 else ''}): give a new folder"
+                )
+        # checked now, as a run checks them, not at the first reset()
+        self.max_sim_time = RunOptions(seed=seed, max_sim_time=max_sim_time).max_sim_time
         self.summaries: list[dict[str, Any]] = []
-        self._next_seed = self.loaded.mission.seed if seed is None else seed
+        self._next_seed = self.loaded.mission.seed if seed is None else check_seed(seed)
         self._episodes = 0
         self._run: MissionRun | None = None
         self._seat: _Seat | None = None

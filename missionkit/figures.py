@@ -81,6 +81,10 @@ class NotARun(ValueError):
     """A directory that holds no run of ``missionkit run`` to draw."""
 
 
+class UnknownTask(ValueError):
+    """A task to draw that the run did not run (a typo would draw empty axes)."""
+
+
 class NothingToDraw(ValueError):
     """Runs that hold nothing the figures asked for can draw: said, rather than an empty
     directory and exit 0."""
@@ -107,8 +111,9 @@ class RunData:
     learned: list[str] = field(default_factory=list)
 
     @classmethod
-    def read(cls, path: Path) -> RunData:
+    def read(cls, path: str | Path) -> RunData:
         """Read ``path``; NotARun if it has no telemetry (a sweep keeps summaries only)."""
+        path = Path(path)
         csv_path = path / "telemetry.csv"
         if not csv_path.is_file():
             if (path / "report.json").exists() or (path / "summaries.jsonl").exists():
@@ -263,11 +268,18 @@ def converged_at(curve: FloatArray) -> int | None:
 # --------------------------------------------------------------------------- drawing
 
 
-def draw_run(run: RunData, out: Path, fmt: str = "png", task: str | None = None) -> list[Path]:
+def draw_run(
+    run: RunData, out: str | Path, fmt: str = "png", task: str | None = None
+) -> list[Path]:
     """Every figure of one run into ``out`` (made if missing); the files written. With
-    ``task``, the trajectory and the time series show that task's rows only."""
+    ``task``, the trajectory and the time series show that task's rows only (UnknownTask,
+    nothing drawn, if the run has none of that name)."""
     from missionkit.learning.sonql import SONQL
 
+    if task is not None and task not in (names := dict.fromkeys(run.columns["task"])):
+        have = ", ".join(names) or "none yet"
+        raise UnknownTask(f"{run.path} has no task {task!r} (it ran: {have})")
+    out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     written = [save_figure(trajectory_figure(run, task), out / f"trajectory.{fmt}")]
     for ref in run.learned:
@@ -282,7 +294,7 @@ def draw_run(run: RunData, out: Path, fmt: str = "png", task: str | None = None)
     return written
 
 
-def draw_convergence(runs: Sequence[RunData], out: Path, fmt: str = "png") -> list[Path]:
+def draw_convergence(runs: Sequence[RunData], out: str | Path, fmt: str = "png") -> list[Path]:
     """The convergence figure of each DOF that learned in any of ``runs``, the runs side by
     side (001 Fig. 12's six trials). NothingToDraw, and no ``out`` made, if no DOF learned
     in any: that is the only figure of several runs."""
@@ -298,6 +310,7 @@ def draw_convergence(runs: Sequence[RunData], out: Path, fmt: str = "png") -> li
             f"and {which} learned none (no learning iteration); `missionkit plot RUN` draws "
             "one run's trajectory and time series"
         )
+    out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     return [
         save_figure(convergence_figure(runs, ref), out / f"convergence_{ref}.{fmt}") for ref in refs

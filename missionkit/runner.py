@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import contextlib
 import math
+import numbers
 import threading
 import time
 from collections.abc import Callable, Iterable, Mapping
@@ -53,6 +54,9 @@ BY_A_SIGNAL = "interrupted by a signal"
 
 @dataclass
 class RunOptions:
+    """How one run of a mission goes; checked here, so that a wrong value is said at once
+    and not as a run that stops for no reason (paths may be given as strings)."""
+
     seed: int | None = None  # None: the mission's own seed
     out: Path | None = None  # None: no files (tests, sweeps that keep results in memory)
     realtime: bool = False
@@ -65,6 +69,16 @@ class RunOptions:
     def __post_init__(self) -> None:
         if self.seed is not None:
             self.seed = check_seed(self.seed)
+        if self.out is not None:
+            self.out = Path(self.out)
+        if self.weights is not None:
+            self.weights = Path(self.weights)
+        cap = self.max_sim_time
+        if cap is not None:
+            number = isinstance(cap, numbers.Real) and not isinstance(cap, bool)
+            if not (number and math.isfinite(cap) and cap >= 0):
+                raise ValueError(f"max_sim_time {cap!r}: a time in seconds >= 0, or None")
+            self.max_sim_time = float(cap)
 
 
 @dataclass
@@ -521,6 +535,9 @@ class MissionRun:
         self.stop_requested.set()
 
     def run(self, on_step: Callable[[MissionRun], None] | None = None) -> RunResult:
+        """Run the mission's tasks to the end (or a stop request) and return the result.
+        ``on_step`` is called after every step and once more as each task ends (so that a
+        display shows how it ended): count steps by :attr:`steps`, not by the calls."""
         out = self.options.out
         if out is not None:
             inputs = self.loaded.run_files(self.seed)

@@ -58,11 +58,34 @@ GOOD_MEAN_REWARD = 0.7
 
 
 def run_seed(
-    path: str | Path, seed: int, overrides: Sequence[str] = (), runs_dir: Path | None = None
+    path: str | Path,
+    seed: int,
+    overrides: Sequence[str] = (),
+    runs_dir: str | Path | None = None,
 ) -> dict[str, Any]:
     """The summary of one run of the mission at ``path``; with ``runs_dir``, its run
-    directory is ``runs_dir/seed-N`` (:func:`run_dir`), else it has none."""
-    return _summary(_load(path, overrides), seed, runs_dir)
+    directory is ``runs_dir/seed-N`` (:func:`run_dir`), else it has none (FileExistsError
+    if it exists: a run is never written over another)."""
+    (out,) = _free_dirs([runs_dir], [check_seed(seed)])
+    return _summary(_load(path, overrides), seed, out)
+
+
+def _free_dirs(runs_dirs: Sequence[str | Path | None], seeds: Sequence[int]) -> list[Path | None]:
+    """The variants' ``runs_dirs`` as paths, once none of the runs' directories exists and
+    no two variants share one: a run directory already there would make each run a crash
+    of its own, counted as a mission that failed (FileExistsError, ValueError)."""
+    dirs = [None if d is None else Path(d) for d in runs_dirs]
+    given = [d for d in dirs if d is not None]
+    if len(set(given)) < len(given):
+        raise ValueError("two variants share a runs directory: their runs would be named alike")
+    taken = [run_dir(d, s) for d in given for s in seeds if run_dir(d, s).exists()]
+    if taken:
+        more = f" (and {plural(len(taken) - 1, 'other')})" if len(taken) > 1 else ""
+        raise FileExistsError(
+            f"{taken[0]}{more} already exists: a sweep never writes over a run (give a new "
+            "runs directory)"
+        )
+    return dirs
 
 
 def run_dir(runs_dir: Path, seed: int) -> Path:
@@ -115,7 +138,7 @@ def iter_sweep(
     seeds: Iterable[int],
     overrides: Sequence[str] = (),
     workers: int = 1,
-    runs_dir: Path | None = None,
+    runs_dir: str | Path | None = None,
     backend: str = "process",
     address: str | None = None,
 ) -> Generator[dict[str, Any], None, None]:
@@ -142,7 +165,7 @@ def iter_grid(
     seeds: Iterable[int],
     variants: Sequence[Sequence[str]],
     workers: int = 1,
-    runs_dirs: Sequence[Path | None] | None = None,
+    runs_dirs: Sequence[str | Path | None] | None = None,
     backend: str = "process",
     address: str | None = None,
 ) -> Generator[tuple[int, dict[str, Any]], None, None]:
@@ -158,9 +181,10 @@ def iter_grid(
         raise TypeError("each variant is a list of overrides (PATH=VALUE strings), not a string")
     seeds = checked_seeds(seeds)
     sets = [tuple(v) for v in variants]
-    dirs = list(runs_dirs) if runs_dirs is not None else [None] * len(sets)
-    if len(dirs) != len(sets):
-        raise ValueError(f"{len(sets)} variants, but {len(dirs)} run directories")
+    given = list(runs_dirs) if runs_dirs is not None else [None] * len(sets)
+    if len(given) != len(sets):
+        raise ValueError(f"{len(sets)} variants, but {len(given)} run directories")
+    dirs = _free_dirs(given, seeds)
     loaded = [_load(path, v) for v in sets]
     jobs = [_Job(v, s, dirs[v]) for s in seeds for v in range(len(sets))]
     if backend == "ray":
@@ -382,7 +406,7 @@ def sweep(
     seeds: Iterable[int],
     overrides: Sequence[str] = (),
     workers: int = 1,
-    runs_dir: Path | None = None,
+    runs_dir: str | Path | None = None,
     backend: str = "process",
     address: str | None = None,
 ) -> list[dict[str, Any]]:

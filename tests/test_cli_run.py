@@ -498,7 +498,8 @@ def test_a_divergence_stays_in_the_summary_after_a_relearn(
     write_mission: Any, tmp_path: Path
 ) -> None:
     """The learner that diverged is replaced by a fresh one, whose flag is down: the summary
-    still says when and why each divergence happened, and the end table shows it."""
+    still says when and why each divergence happened, and the end table shows it; the fresh
+    learner's own divergence is told too (it was not: the DOF had told one already)."""
     yaw = "behaviors.target_following.dofs.yaw.sonql"
     unstable = ("alpha=1", "gamma=0.99", "sweeps_per_step=1000", "update=per_sample")
     sets = [a for v in unstable for a in ("--set", f"{yaw}.{v}")]
@@ -507,7 +508,7 @@ def test_a_divergence_stays_in_the_summary_after_a_relearn(
         "learn": ["target_following.yaw"],
         "idle": ["target_following.x"],
         "until": [{"converged": "target_following.yaw"}],
-        "timeout": 8,
+        "timeout": 20,  # long enough for the second learner to diverge too
         "retries": 1,
         "relearn": True,
     }
@@ -516,7 +517,7 @@ def test_a_divergence_stays_in_the_summary_after_a_relearn(
     assert code == 1, shown
     d = summary(out)["learning"]["target_following.yaw"]
     logged = [e for e in events(out) if e["event"] == "divergence"]
-    assert d["relearned"] == 1 and len(logged) >= 1, logged
+    assert d["relearned"] == 1 and len(logged) == 2, logged  # each learner its own (was 1)
     assert d["divergences"] == [{"t": e["t"], "reason": e["reason"]} for e in logged]
     assert all(e["reason"] for e in logged)
     flat = " ".join(shown.split())
@@ -552,6 +553,13 @@ def test_the_summary_table_says_how_long_each_dof_learned_and_adapted() -> None:
     yaw = next(line for line in lines if line.strip().startswith("b.yaw"))
     assert x.split()[1:] == ["12", "it.", "40", "it.", "-", "0.90"]
     assert yaw.split()[1:] == ["not", "converged", "70", "it.", "123", "it.", "0.90"]
+    # a DOF that acted from its weights only: its learning happened elsewhere
+    s["learning"]["b.yaw"] = dof(None, 0, 0)
+    for weights, said in ((None, "did not learn"), ("runs/a", "did not learn (from --weights)")):
+        console = Console(record=True, width=120)
+        console.print(summary_table(s | {"weights": weights}))
+        yaw = next(line for line in console.export_text().splitlines() if "b.yaw" in line)
+        assert " ".join(yaw.split()[1:]) == f"{said} 0 it. - 0.90"
 
 
 def test_default_run_directory_is_under_runs(

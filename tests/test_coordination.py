@@ -48,6 +48,16 @@ def test_response_validates_and_rescales() -> None:
     assert Response(0.5, [0.1, 0.2]) != R(0.5, 0.1, 0.3)
     assert hash(R(0.2, 1.0)) == hash(R(0.2, 1.0))
     assert Response.inactive(3) == R(0.0, 0.0, 0.0, 0.0)
+    # equal responses hash alike (sets, dicts): -0.0 == 0.0
+    assert R(0.0, -0.0) == R(0.0, 0.0) and hash(R(0.0, -0.0)) == hash(R(0.0, 0.0))
+    assert len({R(0.5, -0.0, 1.0), R(0.5, 0.0, 1.0)}) == 1
+    assert Response(0.5, 0.25) == R(0.5, 0.25)  # one DOF's action as a number
+    for action in ([[0.1, 0.2], [0.3, 0.4]], []):  # a matrix was flattened to 4 DOFs
+        with pytest.raises(ValueError, match="action must be a vector of one or more DOFs"):
+            Response(0.5, action)
+    for activation in ("0.5", True):
+        with pytest.raises(ValueError, match="activation must be a number"):
+            Response(activation, [0.0])  # type: ignore[arg-type]
 
 
 # --------------------------------------------------------------------------- hhcn
@@ -213,6 +223,8 @@ def test_competitive() -> None:
     (node,) = coord.trace
     assert node.node == "competitive.1" and [n for n, _ in node.inputs] == ["a", "b", "c"]
     assert competitive([R(0.0, 1.0), R(0.0, -1.0)], 1) == R(0.0, 0.0)
+    with pytest.raises(ValueError, match="response 0 has 1 DOFs, expected 3"):
+        competitive([R(0.5, 1.0)], 3)  # was a 1-DOF response for 3 DOFs
 
 
 def test_cooperative() -> None:
@@ -221,4 +233,6 @@ def test_cooperative() -> None:
     approx(coord.coordinate(rs), 0.75, [2 / 3, 1 / 3])
     approx(cooperative([R(1.0, 1.0, 0.0), R(1.0, 0.0, 1.0)], 2), 1.0, [0.5, 0.5])
     assert cooperative([R(0.0, 1.0, 0.0)], 2) == R(0.0, 0.0, 0.0)
+    with pytest.raises(ValueError, match="response 0 has 1 DOFs, expected 2"):
+        cooperative([R(0.5, 1.0), R(0.5, 0.2, 0.3)], 2)  # was broadcast over both DOFs
     assert coord.tree.nodes[0].label == "cooperative"

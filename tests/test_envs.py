@@ -186,6 +186,17 @@ def test_rewards_are_the_dofs_and_executed_actions_reported(mission: Path, tmp_p
     executed = [info["executed"] for _, _, truncated, info in episode[1:] if not truncated]
     assert all(-1.0 <= a <= 1.0 for a in executed if a == a)
     assert (run_dir / "summary.json").is_file()
+    # a second environment into the same folder (a notebook cell run again) is refused at
+    # once, not at its first reset()
+    with pytest.raises(FileExistsError, match="already holds episodes \\(episode-1\\)"):
+        DofEnv(mission, X, out=tmp_path / "runs")
+
+
+def test_a_bad_seed_or_time_cap_is_refused_when_made(mission: Path) -> None:
+    with pytest.raises(ValueError, match="seed -1: a seed is an integer >= 0"):
+        DofEnv(mission, X, seed=-1)
+    with pytest.raises(ValueError, match="max_sim_time -5"):
+        DofEnv(mission, X, max_sim_time=-5)
 
 
 def test_the_same_seed_and_actions_give_the_same_episode(mission: Path) -> None:

@@ -19,8 +19,10 @@ from missionkit.figures import (
     POLICY_GRID,
     RUN_COLUMNS,
     RunData,
+    UnknownTask,
     converged_at,
     convergence_figure,
+    draw_run,
     learning_curve,
     learning_figure,
     policy_figure,
@@ -252,6 +254,15 @@ def test_plot_of_a_task_the_run_did_not_run_exits_2(run_dir: Path, tmp_path: Pat
     assert code == 2
     assert "has no task 'follow' (it ran: learn_yaw, learn_x, hold)" in output
     assert not (tmp_path / "f").exists()
+
+
+def test_draw_run_refuses_a_task_the_run_did_not_run(run_dir: Path, tmp_path: Path) -> None:
+    """From Python as from the CLI: a typo drew empty axes into seven files."""
+    run = RunData.read(str(run_dir))  # a path as a string, too
+    with pytest.raises(UnknownTask, match="has no task 'follow_circel' \\(it ran: learn_yaw"):
+        draw_run(run, str(tmp_path / "f"), task="follow_circel")
+    assert not (tmp_path / "f").exists()
+    assert draw_run(run, str(tmp_path / "f"), task="learn_yaw")[0].parent == tmp_path / "f"
 
 
 def test_a_tasks_figures_go_apart_from_the_whole_runs(run_dir: Path, tmp_path: Path) -> None:

@@ -16,6 +16,7 @@ import threading
 import time
 from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -205,6 +206,53 @@ def test_settings_round_trip_and_validation() -> None:
         SONQL.from_settings(learning_rate=0.1)
 
 
+def test_numpy_settings_become_plain_values_and_their_checkpoint_loads(tmp_path: Path) -> None:
+    """Settings from np.linspace or rng.integers (a parameter study's) are numpy scalars:
+    kept so, the checkpoint ``save`` wrote was refused by ``load`` (torch's weights_only)."""
+    agent = SONQL.from_settings(
+        alpha=np.linspace(0.05, 0.1, 2)[0],
+        gamma=np.float32(0.9),
+        state_dim=np.int64(2),
+        database_size=np.int64(50),
+        action_resolution=np.int64(21),
+        hidden=np.array([6]),
+        seed=np.int64(3),
+    )
+    st_ = agent.settings
+    for name in ("alpha", "gamma", "state_dim", "database_size", "action_resolution", "seed"):
+        assert type(getattr(st_, name)) in (int, float), name
+    assert st_.hidden == (6,) and type(st_.hidden[0]) is int
+    assert st_ == SONQLSettings(alpha=0.05, gamma=float(np.float32(0.9)), seed=3)
+    agent.observe([0.0, 0.0], 0.0, 1.0, [0.0, 0.0])
+    agent.learn()
+    loaded = SONQL.load(agent.save(tmp_path / "np.pt"))
+    assert loaded.settings == st_
+
+
+@pytest.mark.parametrize(
+    ("wrong", "message"),
+    [
+        ({"state_dim": 2.0}, "state_dim must be an integer, got 2.0"),
+        ({"database_size": 50.5}, "database_size must be an integer, got 50.5"),
+        ({"seed": None}, "seed must be an integer, got None"),
+        ({"epsilon": None}, "epsilon must be a number, got None"),
+        ({"alpha": "0.1"}, "alpha must be a number, got '0.1'"),
+        ({"alpha": True}, "alpha must be a number, got True"),
+        ({"hidden": 6}, "hidden must be a list of layer sizes (e.g. [6]), got 6"),
+        ({"hidden": "66"}, "hidden must be a list of layer sizes (e.g. [6]), got '66'"),
+        ({"hidden": [6.7]}, "hidden must be a list of layer sizes (e.g. [6]), got [6.7]"),
+        ({"state": "ab"}, "state must be a list of variable names, got 'ab'"),
+        ({"action_range": [-1, 0, 1]}, "must be a list of two numbers, got [-1, 0, 1]"),
+        ({"action_range": (-1, "1")}, "action_range must be a list of two numbers (low, high)"),
+        ({"torch_threads": 1.5}, "torch_threads must be an integer, got 1.5"),
+    ],
+)
+def test_settings_of_the_wrong_type_are_said(wrong: dict[str, Any], message: str) -> None:
+    with pytest.raises(ValueError, match="invalid SONQL settings") as info:
+        SONQL.from_settings(**wrong)
+    assert message in str(info.value)
+
+
 # ---------------------------------------------------------------------------- acting, q
 def test_q_is_batched() -> None:
     agent = SONQL.from_settings(seed=1)
@@ -218,6 +266,24 @@ def test_q_is_batched() -> None:
         agent.q(np.zeros((4, 3)), np.zeros(4))
     with pytest.raises(ValueError, match="actions"):
         agent.q(np.zeros((4, 2)), np.zeros(3))
+    # one state over every action (the q_values of a state), one action over every state
+    np.testing.assert_allclose(agent.q([[0.1, 0.2]], agent.actions), agent.q_values([0.1, 0.2]))
+    across = agent.q(GRID, 0.5)
+    assert across.tolist() == agent.q(GRID, np.full(len(GRID), 0.5)).tolist()
+    for bad in ([[math.nan, 0.0]], [[math.inf, 0.0]]):  # act() refuses them: so does q()
+        with pytest.raises(ValueError, match="finite"):
+            agent.q(bad, [0.0])
+
+
+def test_learn_and_act_refuse_what_they_cannot_mean() -> None:
+    agent = SONQL.from_settings(seed=1)
+    agent.observe([0.0, 0.0], 0.0, 1.0, [0.0, 0.0])
+    for updates in (-3, 2.7, "3", True):  # were 0, 2 and 3 sweeps, and 1
+        with pytest.raises(ValueError, match="updates must be an integer >= 0 or None"):
+            agent.learn(updates)  # type: ignore[arg-type]
+    assert agent.learn(np.int64(2)) == 2 and agent.learn(0) == 0
+    with pytest.raises(ValueError, match="state must be numeric, got None"):
+        agent.act(None)  # type: ignore[arg-type]
 
 
 def test_action_grid() -> None:
@@ -546,6 +612,20 @@ def test_diverged_flag_survives_checkpoint(tmp_path: Path) -> None:
     back = SONQL.load(agent.save(tmp_path / "d.pt"))
     assert back.diverged and back.divergence_reason == agent.divergence_reason
     assert back.learn(5) == 0
+    retry = SONQL.load(tmp_path / "d.pt", dataclasses.replace(agent.settings, alpha=0.1))
+    assert retry.diverged and retry.learn(5) == 0  # new settings keep the flag
+
+
+def test_a_learner_that_diverged_learns_again_once_told(monkeypatch: pytest.MonkeyPatch) -> None:
+    agent = SONQL.from_settings(seed=3)
+    fill(agent)
+    agent.learn(4)
+    monkeypatch.setitem(sonql.UPDATES, "batch", lambda *a: (math.nan, 0.0, 0.0))  # one bad sweep
+    assert agent.learn(1) == 0 and agent.diverged
+    monkeypatch.undo()
+    agent.clear_divergence()
+    assert not agent.diverged and agent.divergence_reason == ""
+    assert agent.learn(5) == 5 and not agent.diverged  # from the weights the guard restored
 
 
 # ---------------------------------------------------------------------------- thread mode

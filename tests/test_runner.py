@@ -101,6 +101,22 @@ def test_same_seed_gives_byte_identical_telemetry_and_summary(
         np.testing.assert_array_equal(qa, qb)
 
 
+def test_run_options_are_checked_and_take_paths_as_strings(
+    write_mission: Any, tmp_path: Path
+) -> None:
+    """A negative cap stopped the run at once ("stopped at the -5 s cap"), NaN ran it whole,
+    and a string ``out`` failed deep in the run."""
+    for cap in (-5.0, math.nan, math.inf, "10", True):
+        with pytest.raises(ValueError, match=r"max_sim_time .*: a time in seconds >= 0, or None"):
+            RunOptions(max_sim_time=cap)  # type: ignore[arg-type]
+    options = RunOptions(out=str(tmp_path / "a"), weights=str(tmp_path), max_sim_time=1)  # type: ignore[arg-type]
+    assert options.out == tmp_path / "a" and options.weights == tmp_path
+    assert options.max_sim_time == 1.0 and type(options.max_sim_time) is float
+    loaded = load_mission(write_mission())
+    result = run_mission(loaded, RunOptions(out=str(tmp_path / "b"), max_sim_time=3))  # type: ignore[arg-type]
+    assert result.run_dir == tmp_path / "b" and (tmp_path / "b" / "summary.json").exists()
+
+
 def test_the_mission_seed_is_the_default(write_mission: Any) -> None:
     loaded = load_mission(write_mission(seed=11))
     default = run_mission(loaded)

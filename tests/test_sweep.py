@@ -26,6 +26,7 @@ from missionkit.sweep import (
     iter_sweep,
     poor,
     report,
+    run_seed,
     share,
     sign_test,
     sweep,
@@ -130,6 +131,27 @@ def test_a_grid_loads_every_variant_before_any_run(write_mission: Any, tmp_path:
     assert not (tmp_path / "a").exists()
     with pytest.raises(ValueError, match="2 variants, but 1 run directories"):
         next(iter_grid(path, [0], [(), ()], runs_dirs=[None]))
+
+
+def test_a_sweep_never_writes_over_runs_and_raises_before_running(
+    write_mission: Any, tmp_path: Any
+) -> None:
+    """Re-running a notebook's sweep into the same runs directory made every run a crash of
+    its own (its directory exists), counted as a mission that failed, and raised nothing."""
+    path = str(write_mission(TASKS))
+    runs = str(tmp_path / "runs")  # a string is a path too
+    (first,) = sweep(path, [1], runs_dir=runs)
+    assert first["outcome"] == "success"
+    assert (tmp_path / "runs" / "seed-1" / "summary.json").exists()
+    for again in (
+        lambda: sweep(path, [0, 1, 2], runs_dir=runs),
+        lambda: run_seed(path, 1, runs_dir=runs),
+    ):
+        with pytest.raises(FileExistsError, match="seed-1 already exists: a sweep never writes"):
+            again()
+        assert sorted(p.name for p in (tmp_path / "runs").iterdir()) == ["seed-1"]  # none ran
+    with pytest.raises(ValueError, match="two variants share a runs directory"):
+        next(iter_grid(path, [0], [(), ("tasks.0.timeout=9",)], runs_dirs=[runs + "x"] * 2))
 
 
 def test_the_brief_of_a_sweep_is_its_counts_and_medians() -> None:

@@ -103,7 +103,8 @@ class BehaviorLayer:
             if isinstance(b, LearnedBehavior)
             for u in b.units.values()
         }
-        self._reported_divergence: set[str] = set()
+        #: the learner whose divergence each DOF reported: a relearn's new one reports its own
+        self._reported_divergence: dict[str, object] = {}
         self._run: tuple[Behavior[Any], ...] = ()
         self._active_key: tuple[str, ...] | None = None
         self.set_active(None)
@@ -166,13 +167,14 @@ class BehaviorLayer:
         return learner.divergence_reason if learner.diverged else None
 
     def newly_diverged(self) -> list[str]:
-        """Learned DOFs whose learner diverged since the last call (each reported once)."""
+        """Learned DOFs whose learner diverged since the last call (each learner reported
+        once: one started over by a relearn is another)."""
         out = [
             ref
             for ref, u in self.units.items()
-            if u.learner.diverged and ref not in self._reported_divergence
+            if u.learner.diverged and self._reported_divergence.get(ref) is not u.learner
         ]
-        self._reported_divergence.update(out)
+        self._reported_divergence |= {ref: self.units[ref].learner for ref in out}
         return out
 
     # ------------------------------------------------------------------ configuration

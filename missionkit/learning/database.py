@@ -28,6 +28,8 @@ __all__ = ["SampleDatabase"]
 
 def finite_vector(name: str, value: ArrayLike, size: int) -> FloatArray:
     """Return ``value`` as a float64 vector of ``size`` elements, or raise ValueError."""
+    if value is None:  # numpy would make it one NaN
+        raise ValueError(f"{name} must be numeric, got None")
     try:
         arr = np.asarray(value, dtype=np.float64).reshape(-1)
     except (TypeError, ValueError) as exc:

@@ -46,10 +46,11 @@ import dataclasses
 import io
 import logging
 import math
+import numbers
 import os
 import threading
 import time
-from collections.abc import Callable, Iterator, Mapping
+from collections.abc import Callable, Iterable, Iterator, Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -79,6 +80,16 @@ UPDATES = {"batch": sweep, "per_sample": sweep_per_sample}
 #: The settings a checkpoint's weights are only meaningful under (SONQL.load with settings);
 #: one that either side leaves None (``state``: unnamed) is not compared.
 _NETWORK_SETTINGS = ("state_dim", "state", "hidden", "action_range")
+
+
+def _whole(value: Any) -> bool:
+    """An integer, numpy's included (not a bool: True is no count)."""
+    return isinstance(value, numbers.Integral) and not isinstance(value, bool)
+
+
+def _real(value: Any) -> bool:
+    """A real number, numpy's included (not a bool)."""
+    return isinstance(value, numbers.Real) and not isinstance(value, bool)
 
 
 def _shown(value: Any) -> str:
@@ -138,16 +149,10 @@ class SONQLSettings:
     state: tuple[str, ...] | None = None
 
     def __post_init__(self) -> None:
-        # Normalize sequences (YAML/JSON give lists) so the dataclass stays hashable.
-        object.__setattr__(self, "hidden", tuple(int(h) for h in self.hidden))
-        if self.state is not None:
-            object.__setattr__(self, "state", tuple(str(n) for n in self.state))
-        bounds = tuple(float(x) for x in self.action_range)
-        if len(bounds) != 2:
-            raise ValueError(f"action_range must be (low, high), got {self.action_range!r}")
-        lo, hi = bounds
-        object.__setattr__(self, "action_range", (lo, hi))
-        problems: list[str] = []
+        problems = self._plain()
+        if problems:  # of type: the checks of value below would not make sense of them
+            raise ValueError("invalid SONQL settings: " + "; ".join(problems))
+        lo, hi = self.action_range
         if self.state_dim < 1:
             problems.append(f"state_dim must be >= 1, got {self.state_dim}")
         if self.state is not None and len(self.state) != self.state_dim:
@@ -180,6 +185,55 @@ class SONQLSettings:
             problems.append(f"torch_threads must be >= 1 or None, got {self.torch_threads}")
         if problems:
             raise ValueError("invalid SONQL settings: " + "; ".join(problems))
+
+    def _plain(self) -> list[str]:
+        """Each field made the plain Python value it names (numpy's scalars, lists from
+        YAML: a checkpoint holds these, and loads only plain values), or why it cannot be."""
+        problems: list[str] = []
+
+        def put(name: str, value: Any) -> None:
+            object.__setattr__(self, name, value)
+
+        ints = ["state_dim", "action_resolution", "database_size", "seed", "sweeps_per_step"]
+        for name in [*ints, *(["torch_threads"] if self.torch_threads is not None else [])]:
+            value = getattr(self, name)
+            if _whole(value):
+                put(name, int(value))
+            else:
+                problems.append(f"{name} must be an integer, got {value!r}")
+        for name in ("alpha", "gamma", "epsilon", "density", "max_abs_weight"):
+            value = getattr(self, name)
+            if _real(value):
+                put(name, float(value))
+            else:
+                problems.append(f"{name} must be a number, got {value!r}")
+
+        def items(name: str, ok: Callable[[Any], bool], what: str) -> tuple[Any, ...] | None:
+            value = getattr(self, name)
+            if not isinstance(value, (str, bytes)) and isinstance(value, Iterable):
+                value = tuple(value)
+                if all(map(ok, value)):
+                    return value
+                value = list(value)
+            problems.append(f"{name} must be a list of {what}, got {value!r}")
+            return None
+
+        if (hidden := items("hidden", _whole, "layer sizes (e.g. [6])")) is not None:
+            put("hidden", tuple(int(h) for h in hidden))  # a tuple: the dataclass hashes
+        bounds = items("action_range", _real, "two numbers (low, high)")
+        if bounds is not None and len(bounds) != 2:
+            problems.append(f"action_range must be a list of two numbers, got {list(bounds)}")
+        elif bounds is not None:
+            put("action_range", (float(bounds[0]), float(bounds[1])))
+        if self.state is not None:
+            state = items("state", lambda n: isinstance(n, str), "variable names")
+            if state is not None:
+                put("state", tuple(str(n) for n in state))
+        if not isinstance(self.update, str):
+            problems.append(f"update must be one of {', '.join(UPDATES)}, got {self.update!r}")
+        else:
+            put("update", str(self.update))
+        return problems
 
     def to_dict(self) -> dict[str, Any]:
         """Plain JSON/YAML-friendly values (tuples become lists); ``update`` only when not
@@ -327,7 +381,8 @@ class SONQL:
         return int(self._grid_q(s).argmax())
 
     def q(self, states: ArrayLike, actions: ArrayLike) -> FloatArray:
-        """Batched Q: states ``(N, state_dim)`` and actions ``(N,)`` give Q ``(N,)``."""
+        """Batched Q: states ``(N, state_dim)`` and actions ``(N,)`` give Q ``(N,)``; one
+        state is taken with every action given, one action with every state."""
         sd = self.settings.state_dim
         s = np.asarray(states, dtype=np.float64)
         if s.ndim == 1 and s.size == sd:
@@ -335,9 +390,12 @@ class SONQL:
         a = np.asarray(actions, dtype=np.float64).reshape(-1)
         if s.ndim != 2 or s.shape[1] != sd:
             raise ValueError(f"states must have shape (N, {sd}), got {s.shape}")
-        if a.shape[0] != s.shape[0]:
+        if a.shape[0] != s.shape[0] and 1 not in (a.shape[0], s.shape[0]):
             raise ValueError(f"got {s.shape[0]} states but {a.shape[0]} actions")
-        x = np.concatenate([s, a[:, None]], axis=1)
+        n = max(a.shape[0], s.shape[0])
+        x = np.concatenate([np.broadcast_to(s, (n, sd)), np.broadcast_to(a, (n,))[:, None]], 1)
+        if not np.isfinite(x).all():  # as act() and observe() refuse them
+            raise ValueError("states and actions must be finite")
         lay = self._layout
         with self._lock:
             return forward(x, self._published, lay.sizes, lay.offsets)
@@ -360,7 +418,12 @@ class SONQL:
 
         Does nothing once diverged or while the database is empty.
         """
-        n = self.settings.sweeps_per_step if updates is None else int(updates)
+        if updates is None:
+            n = self.settings.sweeps_per_step
+        elif _whole(updates) and updates >= 0:
+            n = int(updates)
+        else:
+            raise ValueError(f"updates must be an integer >= 0 or None, got {updates!r}")
         done = 0
         for _ in range(n):
             if not self._sweep():
@@ -421,6 +484,14 @@ class SONQL:
         """Raise :class:`LearnerDiverged` (with the reason) if the guard has tripped."""
         if self.diverged:
             raise LearnerDiverged(self.divergence_reason)
+
+    def clear_divergence(self) -> None:
+        """Let a learner that diverged learn again, from the last good weights the guard
+        restored: what a retry under new settings needs (``load(path, settings)`` keeps
+        the checkpoint's flag, which would otherwise stop every sweep at once)."""
+        with self._train_lock, self._lock:
+            self.diverged = False
+            self.divergence_reason = ""
 
     # ------------------------------------------------------------------ thread mode
     @property
@@ -577,7 +648,8 @@ class SONQL:
         exploration, and the database's size and density (its newest samples are kept).
         Uses ``torch.load(weights_only=True)``: a checkpoint can hold only tensors and plain
         values, never code. Raises ValueError for a file that is not a SONQL checkpoint or a
-        network that does not fit.
+        network that does not fit. A learner that had diverged still has (see
+        :meth:`clear_divergence`).
         """
         try:
             obj = torch.load(Path(path), map_location="cpu", weights_only=True)

@@ -15,6 +15,7 @@ from typing import cast
 from pydantic import BaseModel
 
 from missionkit.mission.base import DOF_NAMES, Dof, Path, Problem, did_you_mean
+from missionkit.mission.errors import dotted
 from missionkit.mission.models import (
     BUILTIN_BEHAVIORS,
     Activation,
@@ -167,6 +168,13 @@ class _Checker:
 
     def run(self) -> list[Problem]:
         self.priority()
+        coordinator = self.m.coordinator
+        if coordinator.type != "hybrid" and "k" in coordinator.model_fields_set:
+            self.warn(
+                ("coordinator", "k"),
+                f"k is the HHCN nodes' reduction: a {coordinator.type} coordinator has none, "
+                "and ignores it",
+            )
         for name, spec in self.m.behaviors.items():
             self.behavior(name, spec)
         names: dict[str, int] = {}
@@ -179,8 +187,12 @@ class _Checker:
             names.setdefault(task.name, i)
             self.task(("tasks", i), task)
             self.restart(i, task)
-        for j, command in enumerate(self.m.world.teleoperation):
-            self.teleop(("world", "teleoperation", j), command)
+        world = [
+            (("world", "teleoperation", j), c) for j, c in enumerate(self.m.world.teleoperation)
+        ]
+        for at, command in world:
+            self.teleop(at, command)
+        self.overlaps(world)
         self.world()
         self.never_active()
         self.untrained()
@@ -582,25 +594,56 @@ class _Checker:
 
     def events(self, path: Path, task: Task) -> None:
         """A task's scripted events: each what it carries, and not after the task's end."""
-        ends = [c.duration for c in task.until if isinstance(c, DurationCond)]
-        if task.timeout is not None:
-            ends.append(task.timeout)
+        last = self.last_step(task)
         for j, event in enumerate(task.events):
             at_s, where = (
                 (event.teleoperate.at, (*path, "events", j, "teleoperate", "at"))
                 if isinstance(event, TeleopEvent)
                 else (event.at, (*path, "events", j, "at"))
             )
-            if ends and at_s > min(ends) + 1e-9:
+            if last is not None and at_s > last + 1e-9:
                 self.add(
                     where,
-                    f"at {_g(at_s)} s the task has ended (at {_g(min(ends))} s at the latest): "
-                    "the event never happens",
+                    f"at {_g(at_s)} s the task has ended (its last step starts at "
+                    f"{_g(last)} s at the latest): the event never happens",
                 )
             if isinstance(event, TeleopEvent):
                 self.teleop((*path, "events", j, "teleoperate"), event.teleoperate, task)
             elif isinstance(event, TargetMotionEvent):
                 self.motion((*path, "events", j, "target_motion"), event.target_motion)
+        commands = [
+            ((*path, "events", j, "teleoperate"), e.teleoperate)
+            for j, e in enumerate(task.events)
+            if isinstance(e, TeleopEvent)
+        ]
+        self.overlaps(commands)
+
+    def last_step(self, task: Task) -> float | None:
+        """When the task's last step can start at the latest (task time, s): the step that
+        reaches a ``duration``, the ``timeout`` or the ``steps`` count ends it (None: no
+        bound). Events are taken at the start of a step."""
+        period = self.p.behavior_period
+        ends = [c.duration for c in task.until if isinstance(c, DurationCond)]
+        ends += [] if task.timeout is None else [task.timeout]
+        starts = [(math.ceil(end / period - 1e-9) - 1) * period for end in ends]
+        starts += [(c.steps - 1) * period for c in task.until if isinstance(c, StepsCond)]
+        return max(0.0, min(starts)) if starts else None
+
+    def overlaps(self, commands: Sequence[tuple[Path, TeleopCommand]]) -> None:
+        """Operator commands on one clock whose windows overlap: only the first listed acts
+        while both would (they do not combine), which is most likely not what was meant."""
+        for k, (at, command) in enumerate(commands):
+            for earlier_at, earlier in commands[:k]:
+                start = max(command.at, earlier.at)
+                end = min(command.at + command.duration, earlier.at + earlier.duration)
+                if start < end - 1e-9:
+                    self.warn(
+                        at,
+                        f"overlaps the command of {dotted(earlier_at)} from {_g(start)} s to "
+                        f"{_g(end)} s: there only the first listed acts (commands do not "
+                        "combine; split them, or give one command both DOFs)",
+                    )
+                    break
 
     def finisher(self, task: Task, name: str, path: Path) -> None:
         """The behavior of a ``done`` condition: declared, able to finish, run by the task."""
@@ -814,6 +857,37 @@ class _Checker:
                     "first, make it idle here, or start the run from --weights)",
                 )
 
+    def in_view_range(self) -> None:
+        """A target the camera cannot see from the start for its range, when behaviors
+        learn from the camera: nothing may ever bring the pair within it (a recovery only
+        turns), and every task then waits for a target out of view."""
+        camera, world = self.p.sensors.camera, self.m.world
+        uses = any(
+            v in CAMERA_VARIABLES
+            for b in self.m.behaviors.values()
+            if isinstance(b, SonqlBehavior)
+            for d in b.dofs.values()
+            for v in d.state
+        )
+        if camera is None or not uses:
+            return
+        x, y, z = world.vehicle.position
+        c, s = (
+            math.cos(math.radians(world.vehicle.yaw_deg)),
+            math.sin(math.radians(world.vehicle.yaw_deg)),
+        )
+        ox, oy, oz = camera.offset
+        eye = (x + ox * c - oy * s, y + ox * s + oy * c, z + oz)
+        d = math.dist(eye, world.target.position)
+        if not camera.min_range <= d <= camera.max_range:
+            side = "beyond its max_range" if d > camera.max_range else "within its min_range"
+            limit = camera.max_range if d > camera.max_range else camera.min_range
+            self.warn(
+                ("world", "target", "position"),
+                f"the camera cannot see the target from the start: {_g(d)} m from it, {side} "
+                f"{_g(limit)} m, until the vehicle or the target moves (a recovery only turns)",
+            )
+
     def world(self) -> None:
         world = self.m.world
         hull = self.hull
@@ -837,6 +911,7 @@ class _Checker:
                 f"its radius {_g(hull)} m)",
             )
         self.motion(("world", "target", "motion"), world.target.motion)
+        self.in_view_range()
         self.current()
         depth = world.tank.depth
         if world.hold_depth is not None:

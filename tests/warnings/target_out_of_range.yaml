@@ -1,0 +1,24 @@
+# a target the camera cannot see from the start, beyond its range, and nothing that moves the pair
+# warn: 9:22: world.target.position: the camera cannot see the target from the start: 3.02 m from it, beyond its max_range 3 m, until the vehicle or the target moves (a recovery only turns)
+name: target_out_of_range
+vehicle: uris
+world:
+  tank: {shape: cylinder, diameter: 4.5, depth: 1.2}
+  hold_depth: 0.6
+  vehicle: {position: [-1.2, 0.0, 0.6]}
+  target: {position: [2.0, 0.0, 0.6]}   # 3.2 m from the vehicle (3.02 m from its camera)
+behaviors:
+  target_following:
+    type: sonql
+    dofs:
+      yaw:
+        state: [f_y, df_y]
+        reward:
+          regions: [{variable: f_y, interval: [-0.2, 0.2], reward: 1}]
+        sonql: {alpha: 0.1, gamma: 0.9, epsilon: 0.3}
+priority: [target_following]
+tasks:
+  - name: learn_yaw
+    timeout: 60
+    learn: [target_following.yaw]
+    until: [{converged: target_following.yaw}]
