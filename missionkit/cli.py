@@ -88,6 +88,7 @@ class _Console(Console):
         os.close(devnull)
 
     def on_write_error(self, e: OSError) -> None:
+        """A write failed: the reader gone (said by nothing) or the output unwritable."""
         if isinstance(e, BrokenPipeError):
             self.on_broken_pipe()
             return
@@ -826,17 +827,16 @@ def _sweep_into(
     the ``summaries.jsonl`` of the variant's directory in ``dirs`` as it comes, and what
     stopped the sweep before its last run: None, :data:`INTERRUPTED` (a signal, taken by
     ``interrupt``, the handler of SIGINT and SIGTERM) or a worker process that died."""
-    from missionkit.sweep import NOT_STARTED, WorkerDied, after_interrupt
+    from missionkit.sweep import WorkerDied, after_interrupt
 
     runs: list[list[dict[str, Any]]] = [[] for _ in dirs]
     total = n_seeds * len(dirs)
     done = 0
-    cut: list[int] = []
+    cut: list[str] = []  # "seed N", or "variant-V seed N" when there are variants
 
     def record(variant: int, summary: dict[str, Any]) -> None:
         if summary["outcome"] == "interrupted":  # SIGTERM in a worker: not the mission's
-            if summary.get("interrupted") != NOT_STARTED:
-                cut.append(summary["seed"])
+            cut.append(f"{dirs[variant].name} " * (len(dirs) > 1) + f"seed {summary['seed']}")
             return
         # the report and the file count the same runs: a signal waits till both have it
         with interrupt.held():
@@ -870,13 +870,8 @@ def _sweep_into(
                 pass
             _say_cut(cut)
             return runs, INTERRUPTED
-        except WorkerDied:  # a worker killed (out of memory, kill -9, its SIGTERM): cut short
-            print_plain(
-                f"the sweep stopped after {done} of {total} runs: {WORKER_DIED} "
-                "(out of memory, or killed?)",
-                err,
-            )
-            _say_cut(cut)
+        except WorkerDied as e:  # a worker killed (out of memory, kill -9, its SIGTERM)
+            print_plain(f"the sweep stopped after {done} of {total} runs: {WORKER_DIED} ({e})", err)
             return runs, WORKER_DIED
         except OSError as e:  # summaries.jsonl (a full disk): the runs so far are reported
             print_plain(f"the sweep stopped after {done} of {total} runs: {_why(e)}", err)
@@ -884,12 +879,11 @@ def _sweep_into(
     return runs, None
 
 
-def _say_cut(seeds: list[int]) -> None:
+def _say_cut(runs: list[str]) -> None:
     """The runs a worker's SIGTERM cut short, which no report counts (not the mission's
     outcome); with ``--keep-runs`` each directory is whole, its summary ``interrupted``."""
-    if seeds:
-        listed = ", ".join(map(str, sorted(set(seeds))))
-        print_plain(f"not counted, cut short by SIGTERM in their worker: seeds {listed}", err)
+    if runs:
+        print_plain(f"not counted, cut short by SIGTERM in their worker: {', '.join(runs)}", err)
 
 
 @contextlib.contextmanager

@@ -78,7 +78,7 @@ class Response:
     action: FloatArray
 
     def __post_init__(self) -> None:
-        if isinstance(self.activation, str | bytes | bool):
+        if isinstance(self.activation, str | bytes | bool | np.bool_):
             raise ValueError(f"activation must be a number in [0, 1], got {self.activation!r}")
         a = float(self.activation)
         if not (-_ACTIVATION_SLACK <= a <= 1.0 + _ACTIVATION_SLACK):  # NaN fails too
@@ -176,6 +176,7 @@ def _hhcn(dominant: Response, nondominant: Response, k: int) -> Response:
 
 
 def _check_sizes(responses: Sequence[Response], n_dofs: int) -> None:
+    """Every response over ``n_dofs`` DOFs: numpy would broadcast a 1-DOF one over them."""
     for i, r in enumerate(responses):
         if r.action.shape != (n_dofs,):
             raise ValueError(f"response {i} has {r.action.size} DOFs, expected {n_dofs}")

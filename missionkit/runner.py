@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import contextlib
 import math
-import numbers
 import threading
 import time
 from collections.abc import Callable, Iterable, Mapping
@@ -32,7 +31,7 @@ from missionkit.deliberative import (
     TaskEnd,
     active_command,
 )
-from missionkit.mission.base import check_seed
+from missionkit.mission.base import check_seed, is_real
 from missionkit.mission.loader import LoadedMission
 from missionkit.mission.models import (
     CONVERGENCE_THRESHOLD,
@@ -75,8 +74,7 @@ class RunOptions:
             self.weights = Path(self.weights)
         cap = self.max_sim_time
         if cap is not None:
-            number = isinstance(cap, numbers.Real) and not isinstance(cap, bool)
-            if not (number and math.isfinite(cap) and cap >= 0):
+            if not (is_real(cap) and math.isfinite(cap) and cap >= 0):
                 raise ValueError(f"max_sim_time {cap!r}: a time in seconds >= 0, or None")
             self.max_sim_time = float(cap)
 

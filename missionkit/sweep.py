@@ -14,6 +14,8 @@ import collections
 import contextlib
 import itertools
 import math
+import multiprocessing
+import os
 import signal
 import statistics
 import threading
@@ -21,7 +23,7 @@ from collections.abc import Callable, Generator, Iterable, Iterator, Sequence
 from concurrent.futures import Future, ProcessPoolExecutor
 from concurrent.futures.process import BrokenProcessPool
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, NamedTuple, TypeVar
+from typing import TYPE_CHECKING, Any, NamedTuple, Protocol, TypeVar
 
 from missionkit.mission.base import check_seed, plural
 from missionkit.mission.models import (
@@ -66,7 +68,8 @@ def run_seed(
     """The summary of one run of the mission at ``path``; with ``runs_dir``, its run
     directory is ``runs_dir/seed-N`` (:func:`run_dir`), else it has none (FileExistsError
     if it exists: a run is never written over another)."""
-    (out,) = _free_dirs([runs_dir], [check_seed(seed)])
+    seed = check_seed(seed)
+    (out,) = _free_dirs([runs_dir], [seed])
     return _summary(_load(path, overrides), seed, out)
 
 
@@ -78,7 +81,7 @@ def _free_dirs(runs_dirs: Sequence[str | Path | None], seeds: Sequence[int]) -> 
     given = [d for d in dirs if d is not None]
     if len(set(given)) < len(given):
         raise ValueError("two variants share a runs directory: their runs would be named alike")
-    taken = [run_dir(d, s) for d in given for s in seeds if run_dir(d, s).exists()]
+    taken = [p for d in given for s in seeds if (p := run_dir(d, s)).exists()]
     if taken:
         more = f" (and {plural(len(taken) - 1, 'other')})" if len(taken) > 1 else ""
         raise FileExistsError(
@@ -214,24 +217,34 @@ class _Job(NamedTuple):
 
 #: A pool worker's copy of the sweep's loaded missions, one per variant (_start_worker).
 _WORKER_MISSIONS: list[LoadedMission] = []
+#: The pool's "start no run" (its parent's Ctrl-C), in a worker (_start_worker).
+_WORKER_STOP: list[EventLike] = []
 #: The run a pool worker has in hand, if any (_run_job), for its SIGTERM handler.
 _WORKER_RUN: list[MissionRun] = []
 #: Set in a pool worker by SIGTERM: it starts no run, and leaves (_worker_terminated).
 _WORKER_LEAVING = threading.Event()
 #: How long a worker told to leave waits for the pool's own "stop" before it goes.
 LEAVE_GRACE_S = 2.0
-#: What a worker told to leave hands back for a run it did not start: dropped, as the
-#: parent drops the runs a signal cut short.
-NOT_STARTED = "not started"
 
 
-def _start_worker(loaded: list[LoadedMission]) -> None:
+class EventLike(Protocol):
+    def is_set(self) -> bool: ...
+
+
+class _NotStarted(NamedTuple):
+    """A job a worker was given but did not run (Ctrl-C, or its SIGTERM, came first)."""
+
+    seed: int
+
+
+def _start_worker(loaded: list[LoadedMission], stop: EventLike) -> None:
     """A pool worker gets the missions once, as loaded before any run, not their file.
-    Ctrl-C is the parent's, which stops the sweep between runs (a terminal's goes to the
-    whole group); SIGTERM is the worker's own (_worker_terminated)."""
+    Ctrl-C is the parent's, which sets ``stop`` (the jobs already queued to the workers
+    then start no run); SIGTERM is the worker's own (_worker_terminated)."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, _worker_terminated)
     _WORKER_MISSIONS[:] = loaded
+    _WORKER_STOP[:] = [stop]
 
 
 def _worker_terminated(signum: int, frame: object) -> None:
@@ -245,16 +258,14 @@ def _worker_terminated(signum: int, frame: object) -> None:
     _WORKER_LEAVING.set()
     for run in _WORKER_RUN:
         run.request_stop()
-    import os
-
     leave = threading.Timer(LEAVE_GRACE_S, os._exit, (128 + signum,))
     leave.daemon = True
     leave.start()
 
 
-def _run_job(job: _Job) -> dict[str, Any]:
-    if _WORKER_LEAVING.is_set():
-        return {"outcome": "interrupted", "seed": job.seed, "interrupted": NOT_STARTED}
+def _run_job(job: _Job) -> dict[str, Any] | _NotStarted:
+    if _WORKER_LEAVING.is_set() or any(stop.is_set() for stop in _WORKER_STOP):
+        return _NotStarted(job.seed)
     try:
         return _summary(_WORKER_MISSIONS[job.variant], job.seed, job.runs_dir, _hold)
     finally:
@@ -282,10 +293,16 @@ def _on_pool(
     loaded: list[LoadedMission], jobs: list[_Job], workers: int
 ) -> Generator[dict[str, Any], None, None]:
     """The runs on a process pool, in the jobs' order. A KeyboardInterrupt (a signal while
-    it waits, or thrown in while the caller handles a summary) drops the runs not started;
-    those a worker has started end, and are yielded before it is raised again: a run the
-    sweep waited for is a run it keeps (with ``--keep-runs``, its directory is whole)."""
-    pool = ProcessPoolExecutor(workers, initializer=_start_worker, initargs=(loaded,))
+    it waits, or thrown in while the caller handles a summary) starts no more runs; those
+    a worker has started end, and are yielded before it is raised again: a run the sweep
+    waited for is a run it keeps (with ``--keep-runs``, its directory is whole; one a SIGTERM
+    to the whole group cut short says ``interrupted``). A worker stopped by a SIGTERM of its
+    own, the parent not told, is a worker lost: WorkerDied."""
+    context = multiprocessing.get_context()
+    stop = context.Event()
+    pool = ProcessPoolExecutor(
+        workers, mp_context=context, initializer=_start_worker, initargs=(loaded, stop)
+    )
     futures = [pool.submit(_run_job, j) for j in jobs]
     i = 0
     try:
@@ -293,23 +310,29 @@ def _on_pool(
             try:
                 summary = _result(futures[i])
                 i += 1
+                if isinstance(summary, _NotStarted):
+                    raise WorkerDied(f"one was sent SIGTERM: seed {summary.seed} did not run")
+                if summary["outcome"] == "interrupted":
+                    raise WorkerDied(f"one was sent SIGTERM: seed {summary['seed']} cut short")
                 yield summary
             except KeyboardInterrupt:
+                stop.set()  # the jobs queued to the workers run nothing
                 for f in futures[i:]:
-                    f.cancel()  # refused by those started, which end on their own
-                started = itertools.takewhile(lambda f: not f.cancelled(), futures[i:])
-                for f in list(started):
-                    yield _result(f)
+                    f.cancel()  # refused by those given to a worker, which end on their own
+                given = itertools.takewhile(lambda f: not f.cancelled(), futures[i:])
+                for f in list(given):
+                    if not isinstance(late := _result(f), _NotStarted):
+                        yield late
                 raise
     finally:
         pool.shutdown(wait=True, cancel_futures=True)
 
 
-def _result(future: Future[dict[str, Any]]) -> dict[str, Any]:
+def _result(future: Future[dict[str, Any] | _NotStarted]) -> dict[str, Any] | _NotStarted:
     try:
         return future.result()
     except BrokenProcessPool as e:
-        raise WorkerDied(str(e)) from e
+        raise WorkerDied("out of memory, or killed?") from e
 
 
 def _on_ray(

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import shlex
 import signal
 import statistics
@@ -279,8 +280,47 @@ def test_sigterm_to_the_whole_group_cuts_the_runs_short_whole_and_uncounted(
     for seed in cut:  # cut short, whole: the telemetry has every step the summary counts
         rows = (kept[seed] / "telemetry.csv").read_text().splitlines()
         assert len(rows) - 1 == summaries[seed]["steps"]
-    said = ", ".join(map(str, cut))
-    assert f"not counted, cut short by SIGTERM in their worker: seeds {said}" in stderr[0].decode()
+    said = ", ".join(f"seed {seed}" for seed in cut)
+    assert f"not counted, cut short by SIGTERM in their worker: {said}" in stderr[0].decode()
+
+
+def test_sigterm_to_one_worker_stops_the_sweep_as_a_worker_lost(
+    write_mission: Any, tmp_path: Path
+) -> None:
+    """Only a worker told to end (the parent not): its run ends cut short and it leaves, so
+    the sweep stops as when a worker dies, exit 1, the runs done reported; it went on with
+    every later seed dropped, and exit 0."""
+    path = write_mission([SHORT[0], {**SHORT[1], "until": [{"duration": 40}]}])
+    out = tmp_path / "s"
+    args = [sys.executable, "-m", "missionkit", "sweep", str(path), "--seeds", "0-99"]
+    args += ["--workers", "2", "--out", str(out), "--quiet", "--format", "json", "--keep-runs"]
+    proc = subprocess.Popen(
+        args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, start_new_session=True
+    )
+    try:
+        deadline = time.monotonic() + 120
+        while not ((out / "summaries.jsonl").exists() and lines(out / "summaries.jsonl")):
+            assert proc.poll() is None and time.monotonic() < deadline, proc.communicate()
+            time.sleep(0.05)
+        worker = next(pid for pid in session_processes(proc.pid) if pid != proc.pid)
+        os.kill(worker, signal.SIGTERM)
+        stdout, stderr = proc.communicate(timeout=60)
+    finally:
+        for pid in session_processes(proc.pid):
+            os.kill(pid, signal.SIGKILL)
+    said = stderr.decode()
+    assert proc.returncode == 1, said
+    assert "Traceback" not in said and "a worker process died (one was sent SIGTERM: seed" in said
+    doc = json.loads(stdout)
+    assert doc["stopped"] == "a worker process died" and len(doc["seeds"]) < 100
+    assert doc["seeds"] == [r["seed"] for r in lines(out / "summaries.jsonl")]
+    kept = {  # every run kept is whole: done, or cut short (one done after it, not counted)
+        int(d.name[5:]): json.loads((d / "summary.json").read_text())["outcome"]
+        for d in (out / "runs").iterdir()
+    }
+    assert all(kept[seed] != "interrupted" for seed in doc["seeds"])
+    cut = re.search(r"seed (\d+) cut short", said)
+    assert cut is None or kept[int(cut[1])] == "interrupted"
 
 
 def test_a_worker_killed_stops_the_sweep_with_the_runs_done_kept(

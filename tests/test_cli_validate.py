@@ -192,13 +192,15 @@ def test_a_profile_file_is_validated_as_a_profile(tmp_path: Path) -> None:
 def test_a_terminal_width_of_zero_still_shows_the_output() -> None:
     """``COLUMNS=0`` (set by some CI runners) gave rich a width of 0: it printed nothing."""
     env = {**os.environ, "COLUMNS": "0"}
-    done = subprocess.run(
-        [sys.executable, "-m", "missionkit", "validate", str(SHIPPED[0])],
+    done = subprocess.run(  # the tree is drawn by rich (validate's lines are plain prints)
+        [sys.executable, "-m", "missionkit", "tree", str(SHIPPED[1])],
         capture_output=True,
         env=env,
     )
     assert done.returncode == 0
-    assert done.stdout.decode().splitlines() == [f"✓ {SHIPPED[0]}: valid (3 behaviors, 4 tasks)"]
+    shown = done.stdout.decode().splitlines()
+    assert shown[0] == "uris_follow: hybrid coordinator, k=2; vehicle uris (x, z, yaw)"
+    assert any("dominant: wall_avoidance (repulsion)" in line for line in shown)
 
 
 def test_a_weight_that_is_not_mass_times_g_is_warned_of(tmp_path: Path) -> None:

@@ -133,6 +133,30 @@ def test_a_grid_loads_every_variant_before_any_run(write_mission: Any, tmp_path:
         next(iter_grid(path, [0], [(), ()], runs_dirs=[None]))
 
 
+def test_a_worker_starts_no_run_once_the_sweep_stops_or_it_is_told_to_leave(
+    write_mission: Any, tmp_path: Any, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """The jobs a pool has queued to its workers (one more than the workers) are given out
+    already: after Ctrl-C (the pool's stop) or a worker's SIGTERM they must run nothing."""
+    import threading
+
+    from missionkit import sweep as sw
+
+    loaded = sw._load(write_mission(TASKS), ())
+    stop = threading.Event()
+    monkeypatch.setattr(sw, "_WORKER_MISSIONS", [loaded])
+    monkeypatch.setattr(sw, "_WORKER_STOP", [stop])
+    monkeypatch.setattr(sw, "_WORKER_LEAVING", threading.Event())
+    job = sw._Job(0, 4, tmp_path / "runs")
+    assert sw._run_job(job)["outcome"] == "success"  # type: ignore[index]
+    stop.set()
+    assert sw._run_job(job._replace(seed=5)) == sw._NotStarted(5)
+    stop.clear()
+    sw._WORKER_LEAVING.set()
+    assert sw._run_job(job._replace(seed=6)) == sw._NotStarted(6)
+    assert sorted(p.name for p in (tmp_path / "runs").iterdir()) == ["seed-4"]
+
+
 def test_a_sweep_never_writes_over_runs_and_raises_before_running(
     write_mission: Any, tmp_path: Any
 ) -> None:

@@ -46,7 +46,6 @@ import dataclasses
 import io
 import logging
 import math
-import numbers
 import os
 import threading
 import time
@@ -63,6 +62,7 @@ from missionkit.atomic import write_atomic
 from missionkit.learning import database, network
 from missionkit.learning.database import SampleDatabase, finite_vector
 from missionkit.learning.network import Layout, forward, grid_q, sweep, sweep_per_sample
+from missionkit.mission.base import is_integer, is_real
 
 __all__ = ["CHECKPOINT_FORMAT", "SONQL", "LearnerDiverged", "SONQLSettings"]
 
@@ -80,16 +80,6 @@ UPDATES = {"batch": sweep, "per_sample": sweep_per_sample}
 #: The settings a checkpoint's weights are only meaningful under (SONQL.load with settings);
 #: one that either side leaves None (``state``: unnamed) is not compared.
 _NETWORK_SETTINGS = ("state_dim", "state", "hidden", "action_range")
-
-
-def _whole(value: Any) -> bool:
-    """An integer, numpy's included (not a bool: True is no count)."""
-    return isinstance(value, numbers.Integral) and not isinstance(value, bool)
-
-
-def _real(value: Any) -> bool:
-    """A real number, numpy's included (not a bool)."""
-    return isinstance(value, numbers.Real) and not isinstance(value, bool)
 
 
 def _shown(value: Any) -> str:
@@ -197,13 +187,13 @@ class SONQLSettings:
         ints = ["state_dim", "action_resolution", "database_size", "seed", "sweeps_per_step"]
         for name in [*ints, *(["torch_threads"] if self.torch_threads is not None else [])]:
             value = getattr(self, name)
-            if _whole(value):
+            if is_integer(value):
                 put(name, int(value))
             else:
                 problems.append(f"{name} must be an integer, got {value!r}")
         for name in ("alpha", "gamma", "epsilon", "density", "max_abs_weight"):
             value = getattr(self, name)
-            if _real(value):
+            if is_real(value):
                 put(name, float(value))
             else:
                 problems.append(f"{name} must be a number, got {value!r}")
@@ -218,9 +208,9 @@ class SONQLSettings:
             problems.append(f"{name} must be a list of {what}, got {value!r}")
             return None
 
-        if (hidden := items("hidden", _whole, "layer sizes (e.g. [6])")) is not None:
+        if (hidden := items("hidden", is_integer, "layer sizes (e.g. [6])")) is not None:
             put("hidden", tuple(int(h) for h in hidden))  # a tuple: the dataclass hashes
-        bounds = items("action_range", _real, "two numbers (low, high)")
+        bounds = items("action_range", is_real, "two numbers (low, high)")
         if bounds is not None and len(bounds) != 2:
             problems.append(f"action_range must be a list of two numbers, got {list(bounds)}")
         elif bounds is not None:
@@ -420,7 +410,7 @@ class SONQL:
         """
         if updates is None:
             n = self.settings.sweeps_per_step
-        elif _whole(updates) and updates >= 0:
+        elif is_integer(updates) and updates >= 0:
             n = int(updates)
         else:
             raise ValueError(f"updates must be an integer >= 0 or None, got {updates!r}")

@@ -7,7 +7,7 @@ import math
 import numbers
 from collections.abc import Iterable
 from dataclasses import dataclass
-from typing import Annotated, Literal
+from typing import Annotated, Literal, TypeGuard
 
 from annotated_types import Len
 from pydantic import BaseModel, ConfigDict, Field
@@ -66,9 +66,19 @@ class Problem:
     warning: bool = False
 
 
+def is_integer(value: object) -> TypeGuard[int]:
+    """An integer, numpy's included (which act as ints); not a bool (True is no count)."""
+    return isinstance(value, numbers.Integral) and not isinstance(value, bool)
+
+
+def is_real(value: object) -> TypeGuard[float]:
+    """A real number, numpy's included (which act as floats); not a bool."""
+    return isinstance(value, numbers.Real) and not isinstance(value, bool)
+
+
 def check_seed(seed: object) -> int:
     """``seed`` as an int, or ValueError: a run's seed is an integer >= 0 (numpy's too)."""
-    if isinstance(seed, bool) or not isinstance(seed, numbers.Integral) or seed < 0:
+    if not is_integer(seed) or seed < 0:
         raise ValueError(f"seed {seed!r}: a seed is an integer >= 0")
     return int(seed)
 

@@ -39,6 +39,7 @@ from missionkit.mission.models import (
     RewardSpec,
     SonqlBehavior,
     SonqlDof,
+    StaticMotion,
     StepsCond,
     StrollBehavior,
     TargetLostCond,
@@ -51,7 +52,7 @@ from missionkit.mission.models import (
     TransitBehavior,
     WaypointMotion,
 )
-from missionkit.mission.profile import CAMERA_VARIABLES, VehicleProfile
+from missionkit.mission.profile import CAMERA_VARIABLES, VehicleProfile, camera_eye
 
 
 def _g(v: float) -> str:
@@ -596,16 +597,17 @@ class _Checker:
         """A task's scripted events: each what it carries, and not after the task's end."""
         last = self.last_step(task)
         for j, event in enumerate(task.events):
-            at_s, where = (
-                (event.teleoperate.at, (*path, "events", j, "teleoperate", "at"))
-                if isinstance(event, TeleopEvent)
-                else (event.at, (*path, "events", j, "at"))
-            )
-            if last is not None and at_s > last + 1e-9:
+            if isinstance(event, TeleopEvent):  # acts in a step: one must start after it
+                at_s, where = event.teleoperate.at, (*path, "events", j, "teleoperate", "at")
+                bound = None if last is None else (last, "its last step starts")
+            else:  # taken after each step, the last included: the motion goes on after it
+                at_s, where = event.at, (*path, "events", j, "at")
+                bound = None if last is None else (last + self.p.behavior_period, "it ends")
+            if bound is not None and at_s > bound[0] + 1e-9:
                 self.add(
                     where,
-                    f"at {_g(at_s)} s the task has ended (its last step starts at "
-                    f"{_g(last)} s at the latest): the event never happens",
+                    f"at {_g(at_s)} s the task has ended ({bound[1]} at {_g(bound[0])} s at "
+                    "the latest): the event never happens",
                 )
             if isinstance(event, TeleopEvent):
                 self.teleop((*path, "events", j, "teleoperate"), event.teleoperate, task)
@@ -858,34 +860,36 @@ class _Checker:
                 )
 
     def in_view_range(self) -> None:
-        """A target the camera cannot see from the start for its range, when behaviors
-        learn from the camera: nothing may ever bring the pair within it (a recovery only
-        turns), and every task then waits for a target out of view."""
+        """A target the camera cannot see from the start, for its range, when behaviors
+        learn from the camera and nothing moves the target: a recovery turns to find it and
+        never comes nearer, so every task may wait for a target out of view."""
         camera, world = self.p.sensors.camera, self.m.world
-        uses = any(
+        learns_from_it = any(
             v in CAMERA_VARIABLES
             for b in self.m.behaviors.values()
             if isinstance(b, SonqlBehavior)
             for d in b.dofs.values()
             for v in d.state
         )
-        if camera is None or not uses:
+        moves = not isinstance(world.target.motion, StaticMotion) or any(
+            isinstance(e, TargetMotionEvent) for t in self.m.tasks for e in t.events
+        )
+        if camera is None or not learns_from_it or moves:
             return
         x, y, z = world.vehicle.position
-        c, s = (
-            math.cos(math.radians(world.vehicle.yaw_deg)),
-            math.sin(math.radians(world.vehicle.yaw_deg)),
-        )
-        ox, oy, oz = camera.offset
-        eye = (x + ox * c - oy * s, y + ox * s + oy * c, z + oz)
+        yaw = math.radians(world.vehicle.yaw_deg)
+        eye = camera_eye(camera.offset, x, y, z, math.cos(yaw), math.sin(yaw))
         d = math.dist(eye, world.target.position)
         if not camera.min_range <= d <= camera.max_range:
-            side = "beyond its max_range" if d > camera.max_range else "within its min_range"
-            limit = camera.max_range if d > camera.max_range else camera.min_range
+            side, limit = (
+                ("beyond its max_range", camera.max_range)
+                if d > camera.max_range
+                else ("within its min_range", camera.min_range)
+            )
             self.warn(
                 ("world", "target", "position"),
-                f"the camera cannot see the target from the start: {_g(d)} m from it, {side} "
-                f"{_g(limit)} m, until the vehicle or the target moves (a recovery only turns)",
+                f"the camera cannot see the still target from the start: {_g(d)} m from it, "
+                f"{side} {_g(limit)} m, until something brings the vehicle within range",
             )
 
     def world(self) -> None:

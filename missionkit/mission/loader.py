@@ -151,7 +151,7 @@ def load_file(
     if not parsed.profile:
         return _mission(path, parsed, extra_behaviors, ())
     profile, diagnostics = _profile_from(parsed)
-    errors = [d for d in diagnostics if d.severity == "error"]
+    errors = _errors(diagnostics)
     if errors or profile is None:
         raise ProfileInvalid(_ordered(errors, str(path)))
     return LoadedProfile(profile, tuple(_ordered(diagnostics, str(path))))
@@ -183,7 +183,7 @@ def _mission(
         diagnostics += [_at(source, p) for p in cross_check(mission, profile, trained)]
     else:  # the names can be checked all the same
         diagnostics += [_at(source, p) for p in _raw_priority_problems(data)]
-    errors = [d for d in diagnostics if d.severity == "error"]
+    errors = _errors(diagnostics)
     if errors:  # the warnings wait: what they say may change with the fix
         raise MissionInvalid(_ordered(errors, file))
     assert mission is not None and profile is not None
@@ -201,7 +201,7 @@ def load_profile(ref: str, base_dir: FsPath, *, at: Mark | None = None) -> Vehic
     ``vehicle`` value). Raises :class:`MissionInvalid`.
     """
     profile, diagnostics, _ = _load_profile(ref, base_dir, at or Mark(ref, 1, 1))
-    errors = [d for d in diagnostics if d.severity == "error"]
+    errors = _errors(diagnostics)
     if errors or profile is None:
         raise MissionInvalid(errors)
     return profile
@@ -263,6 +263,12 @@ def _raw_priority_problems(data: Any) -> list[Problem]:
         return []
     invalid = {("behaviors", n) for n in behaviors if not re.fullmatch(NAME_PATTERN, n)}
     return [p for p in priority_problems(priority, behaviors) if p.path not in invalid]
+
+
+def _errors(diagnostics: Iterable[Diagnostic]) -> list[Diagnostic]:
+    """The errors among ``diagnostics`` (the warnings wait: what they say may change with
+    the errors' fix)."""
+    return [d for d in diagnostics if d.severity == "error"]
 
 
 def _at(source: SourceMap, problem: Problem) -> Diagnostic:

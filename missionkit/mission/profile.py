@@ -59,6 +59,16 @@ class Geometry(StrictModel):
     diameter: PosFloat = Field(description="Hull diameter (m).")
 
 
+def camera_eye(
+    offset: Sequence[float], x: float, y: float, z: float, c: float, s: float
+) -> tuple[float, float, float]:
+    """Where a camera mounted at ``offset`` (body frame) is, for the vehicle at (x, y, z)
+    heading with cosine ``c`` and sine ``s``: one formula for the simulated camera and the
+    mission check of what it sees from the start."""
+    ox, oy, oz = offset
+    return x + ox * c - oy * s, y + ox * s + oy * c, z + oz
+
+
 class CameraSpec(StrictModel):
     """Forward-looking camera with a target detector (color segmentation in the papers).
 

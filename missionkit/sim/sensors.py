@@ -9,7 +9,12 @@ import numpy as np
 import numpy.typing as npt
 
 from missionkit.mission.base import wrap_angle
-from missionkit.mission.profile import CAMERA_VARIABLES, CameraSpec, PositioningSpec
+from missionkit.mission.profile import (
+    CAMERA_VARIABLES,
+    CameraSpec,
+    PositioningSpec,
+    camera_eye,
+)
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -56,10 +61,8 @@ class Camera:
         x, y, z, psi = np.asarray(eta, dtype=np.float64)[:4].tolist()
         tx, ty, tz = np.asarray(target_position, dtype=np.float64)[:3].tolist()
         c, s = math.cos(psi), math.sin(psi)
-        ox, oy, oz = self.offset
-        dx = tx - (x + ox * c - oy * s)
-        dy = ty - (y + ox * s + oy * c)
-        dz = tz - (z + oz)
+        ex, ey, ez = camera_eye(self.offset, x, y, z, c, s)
+        dx, dy, dz = tx - ex, ty - ey, tz - ez
         return dx * c + dy * s, dy * c - dx * s, dz
 
     def detects(self, xb: float, yb: float, zb: float) -> bool:

@@ -1,5 +1,5 @@
 # an event scheduled after its task's timeout
-# expect: 32:14: tasks.0.events.0.at: at 200 s the task has ended (its last step starts at 149.7 s at the latest): the event never happens
+# expect: 32:14: tasks.0.events.0.at: at 200 s the task has ended (it ends at 150 s at the latest): the event never happens
 name: m
 vehicle: uris
 world:

@@ -1,5 +1,5 @@
 # a target the camera cannot see from the start, beyond its range, and nothing that moves the pair
-# warn: 9:22: world.target.position: the camera cannot see the target from the start: 3.02 m from it, beyond its max_range 3 m, until the vehicle or the target moves (a recovery only turns)
+# warn: 9:22: world.target.position: the camera cannot see the still target from the start: 3.02 m from it, beyond its max_range 3 m, until something brings the vehicle within range
 name: target_out_of_range
 vehicle: uris
 world:
