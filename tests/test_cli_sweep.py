@@ -284,6 +284,29 @@ def test_sigterm_to_the_whole_group_cuts_the_runs_short_whole_and_uncounted(
     assert f"not counted, cut short by SIGTERM in their worker: {said}" in stderr[0].decode()
 
 
+def signal_workers(
+    args: list[str], out: Path, signum: int, every: bool
+) -> tuple[int, bytes, bytes]:
+    """Run the sweep ``args``, send ``signum`` to its workers (``every`` one, or the first)
+    once it has a run in ``out``, and return its exit code, stdout and stderr."""
+    proc = subprocess.Popen(
+        args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, start_new_session=True
+    )
+    try:
+        deadline = time.monotonic() + 120
+        while not ((out / "summaries.jsonl").exists() and lines(out / "summaries.jsonl")):
+            assert proc.poll() is None and time.monotonic() < deadline, proc.communicate()
+            time.sleep(0.05)
+        workers = [pid for pid in session_processes(proc.pid) if pid != proc.pid]
+        for pid in workers if every else workers[:1]:
+            os.kill(pid, signum)
+        stdout, stderr = proc.communicate(timeout=60)
+    finally:
+        for pid in session_processes(proc.pid):
+            os.kill(pid, signal.SIGKILL)
+    return proc.returncode, stdout, stderr
+
+
 def test_sigterm_to_one_worker_stops_the_sweep_as_a_worker_lost(
     write_mission: Any, tmp_path: Path
 ) -> None:
@@ -294,22 +317,9 @@ def test_sigterm_to_one_worker_stops_the_sweep_as_a_worker_lost(
     out = tmp_path / "s"
     args = [sys.executable, "-m", "missionkit", "sweep", str(path), "--seeds", "0-99"]
     args += ["--workers", "2", "--out", str(out), "--quiet", "--format", "json", "--keep-runs"]
-    proc = subprocess.Popen(
-        args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, start_new_session=True
-    )
-    try:
-        deadline = time.monotonic() + 120
-        while not ((out / "summaries.jsonl").exists() and lines(out / "summaries.jsonl")):
-            assert proc.poll() is None and time.monotonic() < deadline, proc.communicate()
-            time.sleep(0.05)
-        worker = next(pid for pid in session_processes(proc.pid) if pid != proc.pid)
-        os.kill(worker, signal.SIGTERM)
-        stdout, stderr = proc.communicate(timeout=60)
-    finally:
-        for pid in session_processes(proc.pid):
-            os.kill(pid, signal.SIGKILL)
+    code, stdout, stderr = signal_workers(args, out, signal.SIGTERM, every=False)
     said = stderr.decode()
-    assert proc.returncode == 1, said
+    assert code == 1, said
     assert "Traceback" not in said and "a worker process died (one was sent SIGTERM: seed" in said
     doc = json.loads(stdout)
     assert doc["stopped"] == "a worker process died" and len(doc["seeds"]) < 100
@@ -332,22 +342,8 @@ def test_a_worker_killed_stops_the_sweep_with_the_runs_done_kept(
     out = tmp_path / "s"
     args = [sys.executable, "-m", "missionkit", "sweep", str(write_mission(SHORT))]
     args += ["--seeds", "0-399", "--workers", "2", "--out", str(out), "--quiet", "--format", "json"]
-    proc = subprocess.Popen(
-        args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, start_new_session=True
-    )
-    try:
-        deadline = time.monotonic() + 120
-        while not ((out / "summaries.jsonl").exists() and lines(out / "summaries.jsonl")):
-            assert proc.poll() is None and time.monotonic() < deadline, proc.communicate()
-            time.sleep(0.05)
-        for pid in session_processes(proc.pid):
-            if pid != proc.pid:
-                os.kill(pid, signal.SIGKILL)
-        stdout, stderr = proc.communicate(timeout=60)
-    finally:
-        for pid in session_processes(proc.pid):
-            os.kill(pid, signal.SIGKILL)
-    assert proc.returncode == 1, stderr.decode()
+    code, stdout, stderr = signal_workers(args, out, signal.SIGKILL, every=True)
+    assert code == 1, stderr.decode()
     assert b"Traceback" not in stderr and b"the sweep stopped after" in stderr
     doc = json.loads(stdout)
     assert doc["interrupted"] is False and doc["stopped"] == "a worker process died"
