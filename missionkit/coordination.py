@@ -11,7 +11,8 @@ over the vehicle's controlled DOFs (``profile.dofs`` order) with ``|v| <= 1``
   much the winner wanted control, which is what telemetry wants to see).
 * ``cooperative``: the activation-weighted mean of the actions, ``sum(a_i v_i) / sum(a_i)``,
   with activation ``min(1, sum(a_i))`` (the saturated sum, as in an HHCN node). A mean of
-  vectors of norm <= 1 has norm <= 1, so no rescaling is ever needed.
+  vectors of norm <= 1 has norm <= 1, so no rescaling is ever needed. (REFERENCE §2 says
+  "activation-weighted sum": the weights are normalized here, as an HHCN node's are.)
 
 The baselines compile to a tree of one node over every behavior, so one evaluator serves
 all three and the tree view draws them from the same data. The hot path is plain numpy on

@@ -18,7 +18,8 @@ world:
     position: [-2.6, 0.0, 1.5]   # assumption: 2.6 m from the target, facing it
     yaw_deg: 0.0
   target:                        # assumption: near the center, right of and above the
-    position: [0.0, 0.5, 1.2]    # vehicle's axis: f_x 0.15, f_y 0.36, f_z -0.29 (r = 0 each)
+    position: [0.0, 0.5, 1.2]    # vehicle's axis: from the camera (0.32 m ahead) f_x 0.14,
+                                 # f_y 0.41, f_z -0.33 (r = 1, 0 and 0)
     motion: {type: static}
 
 behaviors:

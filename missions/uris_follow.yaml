@@ -21,7 +21,7 @@ world:
   vehicle:
     position: [-1.5, 0.0, 0.6]   # assumption: start 1.5 m from the target, facing it
     yaw_deg: 0.0
-  target:                        # assumption: at the center (0.5 m deep), where the vehicle
+  target:                        # assumption: at the center (0.6 m deep), where the vehicle
     position: [0.0, 0.0, 0.6]    # has room on every side; 1.32 m from the camera: f_x = 0.66
     motion: {type: static}
 
@@ -34,7 +34,9 @@ behaviors:
                                  # it in 1 of 384 seeds; 0.166 m at 0.55, learning unchanged)
   teleoperation:                 # 000 §IV-B: commands from the operator's HMI (scripted here)
     type: teleoperation
-  target_following:              # Table 1 of the 001/002 papers
+  target_following:              # Table 1 of the 001/002 papers (000 Table II, of the same
+                                 # experiment, gives 30 samples and 3 yaw neurons: 001/002's
+                                 # 50 and 6 are used; the X reward is 001's, see uris.yaml)
     type: sonql
     activation: {when: target_seen}   # "if target detected a_r = 1; else a_r = 0"
     dofs:
@@ -85,7 +87,8 @@ priority: [wall_avoidance, teleoperation, target_following, target_recovery]
 
 coordinator:
   type: hybrid
-  k: 2                           # 001 §2: "a quadratic reduction k = 2 can be applied to all"
+  k: 2                           # 001 §2: "a quadratic reduction k=2, can be applied to all
+                                 # the coordination nodes"
 
 tasks:
   - name: learn_yaw              # 000 §IV-B: yaw learned in 200 iterations (60 s)
@@ -103,9 +106,11 @@ tasks:
     retries: 1                   # (no first pass of seeds 0-6143 needed it)
   - name: learn_x                # 000 §IV-B: X learned in 350 iterations (105 s)
     learn: [target_following.x]
-    events:                      # 001 §4.2: the target was moved by hand; here it comes and
-      - at: 0.0                  # goes along the line to the vehicle (assumption: 0.4-1.4 m
-        target_motion:           # from it at 10 cm/s: f_x from -0.08 to 0.72)
+    events:                      # assumption (the papers do not say how the target moved
+      - at: 0.0                  # while X learned): it comes and goes along the line to the
+        target_motion:           # vehicle, 0.4-1.4 m from its center at 10 cm/s: from the
+                                 # camera 0.18 m ahead, f_x from -0.22 to 0.58 (a vehicle
+                                 # that follows the retreat sees less of "too far", > 0.5)
           type: approach
           distance: 0.4
           retreat: 1.4
@@ -124,7 +129,7 @@ tasks:
     # again, from fresh weights (relearn), and the mission goes on (all five then succeed)
     relearn: true
     on_failure: {restart_from: learn_yaw}
-  - name: teleoperation_push     # 002 §4.2: "the behavior was tested applying with the
+  - name: teleoperation_push     # 002 §5: "the behavior was tested applying with the
     events:                      # teleoperation behavior, an action that moved the vehicle
       - teleoperate:             # away from the target"
           at: 0.0

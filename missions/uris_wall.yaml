@@ -22,7 +22,7 @@ world:
   vehicle:
     position: [-1.5, 0.0, 0.6]   # assumption: start 1.5 m from the target, facing it
     yaw_deg: 0.0
-  target:                        # assumption: at the center (0.5 m deep), where the vehicle
+  target:                        # assumption: at the center (0.6 m deep), where the vehicle
     position: [0.0, 0.0, 0.6]    # has room on every side; 1.32 m from the camera: f_x = 0.66
     motion: {type: static}
 
@@ -74,6 +74,8 @@ behaviors:
     yaw_rate: 0.5                # assumption (as in uris_follow)
     back_off: 0.5                # assumption (as in uris_follow): reverse if lost too close
 
+# 000 §IV-B's four behaviors but teleoperation (assumption: no operator command in this test,
+# and a behavior with nothing to carry out would never act)
 priority: [wall_avoidance, target_following, target_recovery]
 coordinator: {type: hybrid, k: 2}   # 001 §2: k = 2
 
@@ -93,9 +95,11 @@ tasks:
     retries: 1
   - name: learn_x                # 000 §IV-B: X learned in 350 iterations (105 s)
     learn: [target_following.x]
-    events:                      # 001 §4.2: the target was moved by hand; here it comes and
-      - at: 0.0                  # goes along the line to the vehicle (assumption: 0.4-1.4 m
-        target_motion:           # from it at 10 cm/s: f_x from -0.08 to 0.72)
+    events:                      # assumption (the papers do not say how the target moved
+      - at: 0.0                  # while X learned): it comes and goes along the line to the
+        target_motion:           # vehicle, 0.4-1.4 m from its center at 10 cm/s: from the
+                                 # camera 0.18 m ahead, f_x from -0.22 to 0.58 (a vehicle
+                                 # that follows the retreat sees less of "too far", > 0.5)
           type: approach
           distance: 0.4
           retreat: 1.4

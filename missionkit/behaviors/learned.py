@@ -16,6 +16,11 @@ Learning protocol, per step and per DOF (the runner calls ``step`` then ``feedba
 2. ``feedback(executed)`` stores the executed component of each DOF as ``a_t``. Without a
    feedback (the behavior was not coordinated) the next step observes nothing.
 
+In the deterministic mode the database is swept at the steps that add a sample, the
+stand-in for the papers' learning thread (001 §3.4), which goes on using the CPU while the
+target is out of view too; with ``--realtime`` a learning thread sweeps on its own clock,
+the target seen or not.
+
 Importing this module does not import torch: the learners are built on construction.
 """
 

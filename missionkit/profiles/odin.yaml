@@ -94,6 +94,11 @@ physics:
   dt: 0.01                  # [assumed] 10 physics steps per control period
 
 control:
+  # [assumed] 000 §IV-A: "the low level controller that controls the yaw angle, the depth
+  # and the surge and sway velocities". Here every DOF has a velocity loop, heave and yaw
+  # rate included (the tracking's Z acts on heave velocity, and the recovery turns at a
+  # yaw rate): with no behavior turning it, ODIN's yaw rate is held at 0, which keeps the
+  # heading up to the drift of the disturbances, not as an angle loop would.
   # [assumed] PI on each velocity (N per m/s, N m per rad/s) on top of a damping and
   # net-buoyancy feed-forward, tuned on this model (kp * control_period / (m + m_added)
   # ~ 0.5).

@@ -19,8 +19,8 @@ geometry:
 # action-vector order. Sway is never actuated: no thruster points sideways.
 dofs: [x, z, yaw]
 
-# [assumed] The velocity a normalized action of 1 asks for. A slow tank vehicle (000:
-# "the vehicle motion is relatively slow"); about a third of the 0.83 m/s top surge speed
+# [assumed] The velocity a normalized action of 1 asks for. A slow tank vehicle (000 says
+# "the vehicle motion is relatively slow" of ODIN's recovery); about a third of the 0.83 m/s top surge speed
 # the thrust and drag below give, so the controllers keep authority to spare.
 max_velocity:
   x: 0.3                    # m/s
@@ -46,7 +46,9 @@ sensors:
     # 0.63-1.0 m from the camera: a following distance of ~0.8 m (~1 m center to
     # target), short enough that the vehicle can hold it on either side of a target
     # moving around a 4.5 m tank. (000 Table II prints the band as -0.4 < f_x < 0.1 with
-    # overlapping intervals: taken as a transcription slip; 001/002 agree.)
+    # overlapping intervals: taken as a transcription slip. The missions use 001's Table 1,
+    # whose 0 < f_x < 0.1 earns 0; 002's Table 1 lists only the 0.4-0.5 band at 0, so 0-0.1
+    # would earn -1 there.)
     range_ref: 0.5
     range_scale: 1.25
     pixel_noise: 0.01       # [assumed] std of f_x/f_y/f_z: segmentation centroid jitter of ~1% of the image

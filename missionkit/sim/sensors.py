@@ -33,7 +33,9 @@ class Camera:
     ``f_y = bearing / (fov_h / 2)`` (positive: to the right) and
     ``f_z = elevation / (fov_v / 2)`` (positive: below, z being down), each clipped to
     [-1, 1] after Gaussian pixel noise. ``df_*`` are Euler derivatives over one behavior
-    period, so :meth:`observe` must be called exactly once per behavior period.
+    period, so :meth:`observe` must be called exactly once per behavior period, clipped to
+    [-1, 1] as well (an assumption: the papers give the derivative as a network input in
+    the state's range, not its bound).
     """
 
     def __init__(self, spec: CameraSpec, behavior_period: float, rng: np.random.Generator) -> None:
