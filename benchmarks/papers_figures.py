@@ -5,7 +5,8 @@
 
 Runs ``uris_follow`` on seeds 0..trials-1 (001 Fig. 12 shows six learning trials),
 ``uris_wall`` and ``odin_follow`` on seed 0, each into a run directory under ``--runs``
-(``benchmarks/out/papers_figures/``, replaced each time), and draws with ``missionkit.figures``
+(``benchmarks/out/papers_figures/``, replaced each time; a directory it did not make is
+refused), and draws with ``missionkit.figures``
 what ``missionkit plot`` draws, under the names of the papers' figures they correspond to.
 ``--max-sim-time`` cuts every run short (the tests' short variant).
 """
@@ -34,6 +35,21 @@ ROOT = Path(__file__).resolve().parent.parent
 RUNS = Path(__file__).resolve().parent / "out" / "papers_figures"
 
 
+#: The file that says a runs directory is this script's own, to replace.
+MARK = ".papers_figures"
+
+
+def fresh_runs(ap: argparse.ArgumentParser, runs: Path) -> None:
+    """``runs`` empty, made anew: replaced only if this script made it (a directory of
+    the user's, given by mistake, is refused, never deleted)."""
+    if runs.exists() and any(runs.iterdir()):
+        if runs.resolve() != RUNS and not (runs / MARK).is_file():  # the default is its own
+            ap.error(f"--runs {runs}: exists and was not made by this script (give a new one)")
+        shutil.rmtree(runs)
+    runs.mkdir(parents=True, exist_ok=True)
+    (runs / MARK).write_text("runs of benchmarks/papers_figures.py, replaced each time\n")
+
+
 def run(runs: Path, mission: str, seed: int, max_sim_time: float | None) -> RunData:
     out = runs / f"{mission}-{seed}"
     loaded = load_mission(ROOT / "missions" / f"{mission}.yaml")
@@ -51,10 +67,11 @@ def main() -> None:
     ap.add_argument("--trials", type=int, default=6, help="uris_follow seeds 0..N-1")
     ap.add_argument("--out", type=Path, default=ROOT / "docs" / "figures")
     ap.add_argument("--max-sim-time", type=float, default=None)
-    ap.add_argument("--runs", type=Path, default=RUNS, help="where the runs go (replaced)")
+    ap.add_argument(
+        "--runs", type=Path, default=RUNS, help="where the runs go (replaced if this made it)"
+    )
     args = ap.parse_args()
-    shutil.rmtree(args.runs, ignore_errors=True)
-    args.runs.mkdir(parents=True)
+    fresh_runs(ap, args.runs)
     args.out.mkdir(parents=True, exist_ok=True)
     x, yaw = "target_following.x", "target_following.yaw"
     trials = [run(args.runs, "uris_follow", s, args.max_sim_time) for s in range(args.trials)]

@@ -494,8 +494,10 @@ def policy_figure(learner: SONQL, ref: str, names: Sequence[str]) -> Figure:
 
 def convergence_figure(runs: Sequence[RunData], ref: str) -> Figure:
     """The mean of the last 20 rewards over ``ref``'s learning iterations, each run and
-    (with several) their average over the iterations every run reached; each convergence
-    marked."""
+    (with several) their average, each convergence marked. A run stops learning when its
+    task ends (most often on convergence): in the average it holds its last mean from
+    there to the longest run's end, or the average would stop at the fastest run, before
+    it could show that every run converged (001 Fig. 12's point)."""
     from matplotlib.figure import Figure
 
     fig = Figure(figsize=(8.0, 4.5), layout="constrained")
@@ -510,10 +512,12 @@ def convergence_figure(runs: Sequence[RunData], ref: str) -> Figure:
         if at is not None:
             ax.plot(at, curve[at - 1], "o", color=line.get_color(), ms=5)
     if several:
-        common = min(c.size for _, c in curves)
-        average = np.mean([c[:common] for _, c in curves], axis=0)
-        label = f"average of {len(curves)}"
-        ax.plot(np.arange(1, common + 1), average, color="black", lw=2.0, label=label)
+        longest = max(c.size for _, c in curves)
+        held = [np.concatenate([c, np.full(longest - c.size, c[-1])]) for _, c in curves]
+        label = f"average of {len(curves)} (each held at its last mean once it stops)"
+        ax.plot(
+            np.arange(1, longest + 1), np.mean(held, axis=0), color="black", lw=2.0, label=label
+        )
     ax.axhline(CONVERGENCE_THRESHOLD, ls=":", color="black", lw=0.8)
     ax.set_xlabel("learning iteration")
     ax.set_ylabel(f"mean of the last {CURVE_WINDOW} rewards")

@@ -76,6 +76,7 @@ def test_papers_figures_draws_each_figure_from_runs_of_the_shipped_missions(
     written = [Path(line) for line in done.stdout.splitlines()]
     assert {p.name for p in out.iterdir()} == {p.name for p in written}
     assert {p.name for p in runs.iterdir()} == {
+        ".papers_figures",  # its own: replaced the next time
         "uris_follow-0",
         "uris_follow-1",
         "uris_wall-0",
@@ -84,6 +85,12 @@ def test_papers_figures_draws_each_figure_from_runs_of_the_shipped_missions(
     assert "001_fig12_uris_yaw_convergence.png" in {p.name for p in written}
     assert len(written) == 12
     assert all(p.read_bytes().startswith(b"\x89PNG") for p in written)
+    mine = tmp_path / "mine"  # a directory of the user's, given as --runs: refused, kept
+    (mine / "a-run").mkdir(parents=True)
+    options[options.index(str(runs))] = str(mine)
+    done = subprocess.run([sys.executable, script, *options], capture_output=True, text=True)
+    assert done.returncode == 2 and "was not made by this script" in done.stderr
+    assert [p.name for p in mine.iterdir()] == ["a-run"]
 
 
 def test_bench_dqn_sets_the_learners_on_the_same_episodes(tmp_path: Path) -> None:

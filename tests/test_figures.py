@@ -208,10 +208,11 @@ def test_several_runs_draw_their_convergence_side_by_side(
     runs = [RunData.read(run_dir), RunData.read(other)]
     curves = [learning_curve(r, YAW) for r in runs]
     lines = {line.get_label(): line for line in convergence_figure(runs, YAW).axes[0].lines}
-    average = lines["average of 2"].get_ydata()
-    shortest = min(c.size for c in curves)
-    assert len(average) == shortest  # over the iterations every run reached
-    assert average == pytest.approx((curves[0][:shortest] + curves[1][:shortest]) / 2)
+    average = lines["average of 2 (each held at its last mean once it stops)"].get_ydata()
+    short, long = sorted(curves, key=len)
+    assert len(short) < len(long) and len(average) == len(long)  # to the longest run's end
+    held = np.concatenate([short, np.full(len(long) - len(short), short[-1])])
+    assert average == pytest.approx((held + long) / 2)  # the shorter held at its last mean
     assert {"seed 1", "seed 2"} <= set(lines)
 
 
