@@ -403,9 +403,12 @@ def learning_figure(run: RunData, ref: str, task: str | None = None) -> Figure:
 def _state_panel(ax: Axes, run: RunData, ref: str, rows: IntArray, t: FloatArray) -> None:
     """The DOF's state variables, the reward regions of the first shaded behind."""
     names = run.state_names(ref)
+    shaded: set[float] = set()
     for var, lo, hi, r in run.reward_regions(ref):
         if var == names[0]:
-            ax.axhspan(lo, hi, color=_REWARD_COLORS.get(r, "0.6"), alpha=0.18, lw=0)
+            label = None if r in shaded else f"{var} earning {r:g}"  # one legend entry each
+            ax.axhspan(lo, hi, color=_REWARD_COLORS.get(r, "0.6"), alpha=0.18, lw=0, label=label)
+            shaded.add(r)
     # a state read from the camera is no state while the target is out of view: a gap
     unseen = (
         run.series("target_seen", rows) == 0
