@@ -829,61 +829,73 @@ def _sweep_into(
     ``interrupt``, the handler of SIGINT and SIGTERM) or a worker process that died."""
     from missionkit.sweep import WorkerDied, after_interrupt
 
-    runs: list[list[dict[str, Any]]] = [[] for _ in dirs]
     total = n_seeds * len(dirs)
-    done = 0
-    cut: list[str] = []  # "seed N", or "variant-V seed N" when there are variants
-
-    def record(variant: int, summary: dict[str, Any]) -> None:
-        if summary["outcome"] == "interrupted":  # SIGTERM in a worker: not the mission's
-            cut.append(f"{dirs[variant].name} " * (len(dirs) > 1) + f"seed {summary['seed']}")
-            return
-        # the report and the file count the same runs: a signal waits till both have it
-        with interrupt.held():
-            runs[variant].append(summary)
-            # a run done is a run kept, whatever comes next
-            files[variant].write((json.dumps(summary) + "\n").encode("utf-8"))
-
     progress = contextlib.nullcontext() if quiet else out.status("")
     with contextlib.ExitStack() as stack:
         # unbuffered: a write that fails (a full disk) leaves nothing for close() to retry
         files = [stack.enter_context((d / "summaries.jsonl").open("wb", buffering=0)) for d in dirs]
+        kept = _Kept(dirs, files, interrupt)
+        stack.callback(kept.say_cut)
         status = stack.enter_context(progress)
         # closed on the way out, whatever ends it: the runs not started are cancelled at once
         stack.enter_context(contextlib.closing(results))
         try:
             for variant, summary in results:
-                record(variant, summary)
-                done += 1
+                kept.record(variant, summary)
                 if status is not None:
-                    bad = sum(r["outcome"] != "success" for v in runs for r in v)
-                    status.update(f"{done}/{total} runs done, {bad} did not succeed")
+                    status.update(f"{kept.done}/{total} runs done, {kept.bad} did not succeed")
         except KeyboardInterrupt:  # the runs started end, and are kept: none starts
             if status is not None:
-                status.update(f"{done}/{total} runs done; stopping: the runs started end first")
+                status.update(
+                    f"{kept.done}/{total} runs done; stopping: the runs started end first"
+                )
             try:
                 for variant, summary in after_interrupt(results):
-                    record(variant, summary)
+                    kept.record(variant, summary)
             except OSError as e:  # as below: said, and the runs so far reported
-                print_plain(f"the sweep stopped after {done} of {total} runs: {_why(e)}", err)
+                print_plain(f"the sweep stopped after {kept.done} of {total} runs: {_why(e)}", err)
             except WorkerDied:  # killed meanwhile (SIGKILL after the SIGTERM): what came, kept
                 pass
-            _say_cut(cut)
-            return runs, INTERRUPTED
+            return kept.runs, INTERRUPTED
         except WorkerDied as e:  # a worker killed (out of memory, kill -9, its SIGTERM)
-            print_plain(f"the sweep stopped after {done} of {total} runs: {WORKER_DIED} ({e})", err)
-            return runs, WORKER_DIED
+            said = f"{WORKER_DIED} ({e})"
+            print_plain(f"the sweep stopped after {kept.done} of {total} runs: {said}", err)
+            return kept.runs, WORKER_DIED
         except OSError as e:  # summaries.jsonl (a full disk): the runs so far are reported
-            print_plain(f"the sweep stopped after {done} of {total} runs: {_why(e)}", err)
-            return runs, WRITE_FAILED
-    return runs, None
+            print_plain(f"the sweep stopped after {kept.done} of {total} runs: {_why(e)}", err)
+            return kept.runs, WRITE_FAILED
+    return kept.runs, None
 
 
-def _say_cut(runs: list[str]) -> None:
-    """The runs a worker's SIGTERM cut short, which no report counts (not the mission's
-    outcome); with ``--keep-runs`` each directory is whole, its summary ``interrupted``."""
-    if runs:
-        print_plain(f"not counted, cut short by SIGTERM in their worker: {', '.join(runs)}", err)
+class _Kept:
+    """A sweep's runs as they come: each variant's summaries, in the report and its
+    ``summaries.jsonl`` alike, but those a SIGTERM in their worker cut short, which no
+    report counts (not the mission's outcome: said, by seed; with ``--keep-runs`` each
+    directory is whole, its summary ``interrupted``)."""
+
+    def __init__(self, dirs: list[Path], files: list[Any], interrupt: _Interrupt) -> None:
+        self.dirs, self.files, self.interrupt = dirs, files, interrupt
+        self.runs: list[list[dict[str, Any]]] = [[] for _ in dirs]
+        self.cut: list[str] = []  # "seed N", or "variant-V seed N" when there are variants
+        self.done = self.bad = 0
+
+    def record(self, variant: int, summary: dict[str, Any]) -> None:
+        if summary["outcome"] == "interrupted":
+            named = f"{self.dirs[variant].name} " * (len(self.dirs) > 1)
+            self.cut.append(f"{named}seed {summary['seed']}")
+            return
+        # the report and the file count the same runs: a signal waits till both have it
+        with self.interrupt.held():
+            self.runs[variant].append(summary)
+            # a run done is a run kept, whatever comes next
+            self.files[variant].write((json.dumps(summary) + "\n").encode("utf-8"))
+        self.done += 1
+        self.bad += summary["outcome"] != "success"
+
+    def say_cut(self) -> None:
+        if self.cut:
+            runs = ", ".join(self.cut)
+            print_plain(f"not counted, cut short by SIGTERM in their worker: {runs}", err)
 
 
 @contextlib.contextmanager

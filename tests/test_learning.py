@@ -242,7 +242,7 @@ def test_numpy_settings_become_plain_values_and_their_checkpoint_loads(tmp_path:
         ({"hidden": "66"}, "hidden must be a list of layer sizes (e.g. [6]), got '66'"),
         ({"hidden": [6.7]}, "hidden must be a list of layer sizes (e.g. [6]), got [6.7]"),
         ({"state": "ab"}, "state must be a list of variable names, got 'ab'"),
-        ({"action_range": [-1, 0, 1]}, "must be a list of two numbers, got [-1, 0, 1]"),
+        ({"action_range": [-1, 0, 1]}, "two numbers (low, high), got [-1, 0, 1]"),
         ({"action_range": (-1, "1")}, "action_range must be a list of two numbers (low, high)"),
         ({"torch_threads": 1.5}, "torch_threads must be an integer, got 1.5"),
     ],

@@ -82,6 +82,15 @@ UPDATES = {"batch": sweep, "per_sample": sweep_per_sample}
 _NETWORK_SETTINGS = ("state_dim", "state", "hidden", "action_range")
 
 
+#: SONQLSettings' fields that are integers, and real numbers (torch_threads may be None).
+_INTS = ("state_dim", "action_resolution", "database_size", "seed", "sweeps_per_step")
+_REALS = ("alpha", "gamma", "epsilon", "density", "max_abs_weight")
+
+
+def _is_str(value: Any) -> bool:
+    return isinstance(value, str)
+
+
 def _shown(value: Any) -> str:
     """Tuples as lists, as a mission file writes them, names unquoted: ``[f_y, df_y]``."""
     if isinstance(value, tuple):
@@ -179,51 +188,46 @@ class SONQLSettings:
     def _plain(self) -> list[str]:
         """Each field made the plain Python value it names (numpy's scalars, lists from
         YAML: a checkpoint holds these, and loads only plain values), or why it cannot be."""
-        problems: list[str] = []
-
-        def put(name: str, value: Any) -> None:
-            object.__setattr__(self, name, value)
-
-        ints = ["state_dim", "action_resolution", "database_size", "seed", "sweeps_per_step"]
-        for name in [*ints, *(["torch_threads"] if self.torch_threads is not None else [])]:
-            value = getattr(self, name)
-            if is_integer(value):
-                put(name, int(value))
-            else:
-                problems.append(f"{name} must be an integer, got {value!r}")
-        for name in ("alpha", "gamma", "epsilon", "density", "max_abs_weight"):
-            value = getattr(self, name)
-            if is_real(value):
-                put(name, float(value))
-            else:
-                problems.append(f"{name} must be a number, got {value!r}")
-
-        def items(name: str, ok: Callable[[Any], bool], what: str) -> tuple[Any, ...] | None:
-            value = getattr(self, name)
-            if not isinstance(value, (str, bytes)) and isinstance(value, Iterable):
-                value = tuple(value)
-                if all(map(ok, value)):
-                    return value
-                value = list(value)
-            problems.append(f"{name} must be a list of {what}, got {value!r}")
-            return None
-
-        if (hidden := items("hidden", is_integer, "layer sizes (e.g. [6])")) is not None:
-            put("hidden", tuple(int(h) for h in hidden))  # a tuple: the dataclass hashes
-        bounds = items("action_range", is_real, "two numbers (low, high)")
-        if bounds is not None and len(bounds) != 2:
-            problems.append(f"action_range must be a list of two numbers, got {list(bounds)}")
-        elif bounds is not None:
-            put("action_range", (float(bounds[0]), float(bounds[1])))
+        optional = ["torch_threads"] if self.torch_threads is not None else []
+        found = [
+            *(self._plain_value(n, is_integer, int, "an integer") for n in [*_INTS, *optional]),
+            *(self._plain_value(n, is_real, float, "a number") for n in _REALS),
+            self._plain_value("update", _is_str, str, f"one of {', '.join(UPDATES)}"),
+            self._plain_items("hidden", is_integer, int, "layer sizes (e.g. [6])"),
+            self._plain_items("action_range", is_real, float, "two numbers (low, high)", 2),
+        ]
         if self.state is not None:
-            state = items("state", lambda n: isinstance(n, str), "variable names")
-            if state is not None:
-                put("state", tuple(str(n) for n in state))
-        if not isinstance(self.update, str):
-            problems.append(f"update must be one of {', '.join(UPDATES)}, got {self.update!r}")
-        else:
-            put("update", str(self.update))
-        return problems
+            found.append(self._plain_items("state", _is_str, str, "variable names"))
+        return [p for p in found if p is not None]
+
+    def _plain_value(
+        self, name: str, ok: Callable[[Any], bool], make: Callable[[Any], Any], what: str
+    ) -> str | None:
+        """The field ``name`` made ``make`` of itself if it is ``ok``, else why not."""
+        value = getattr(self, name)
+        if not ok(value):
+            return f"{name} must be {what}, got {value!r}"
+        object.__setattr__(self, name, make(value))
+        return None
+
+    def _plain_items(
+        self,
+        name: str,
+        ok: Callable[[Any], bool],
+        make: Callable[[Any], Any],
+        what: str,
+        length: int | None = None,
+    ) -> str | None:
+        """The sequence field ``name`` made a tuple (the dataclass hashes) of ``make`` of
+        each item if every one is ``ok`` (and there are ``length``), else why not."""
+        value = getattr(self, name)
+        if isinstance(value, str | bytes) or not isinstance(value, Iterable):
+            return f"{name} must be a list of {what}, got {value!r}"
+        items = tuple(value)
+        if not all(map(ok, items)) or (length is not None and len(items) != length):
+            return f"{name} must be a list of {what}, got {list(items)!r}"
+        object.__setattr__(self, name, tuple(make(v) for v in items))
+        return None
 
     def to_dict(self) -> dict[str, Any]:
         """Plain JSON/YAML-friendly values (tuples become lists); ``update`` only when not
