@@ -357,6 +357,24 @@ def test_a_worker_killed_stops_the_sweep_with_the_runs_done_kept(
     assert code == 0 and f"{plural(len(doc['seeds']), 'seed')} (interrupted)" in shown
 
 
+def test_one_worker_killed_while_another_runs_ends_the_sweep_without_a_hang(
+    write_mission: Any, tmp_path: Path
+) -> None:
+    """The pool, broken, sends its other workers SIGTERM and waits for them to exit: the one
+    mid-run stops its run and leaves within LEAVE_GRACE_S (it serves no more jobs), so the
+    sweep ends, exit 1, its runs kept whole."""
+    path = write_mission([SHORT[0], {**SHORT[1], "until": [{"duration": 40}]}])
+    out = tmp_path / "s"
+    args = [sys.executable, "-m", "missionkit", "sweep", str(path), "--seeds", "0-99"]
+    args += ["--workers", "2", "--out", str(out), "--quiet", "--format", "json", "--keep-runs"]
+    # a hang is signal_workers' TimeoutExpired (60 s after the signal)
+    code, stdout, stderr = signal_workers(args, out, signal.SIGKILL, every=False)
+    assert code == 1 and b"Traceback" not in stderr, stderr.decode()
+    doc = json.loads(stdout)
+    assert doc["stopped"] == "a worker process died"
+    assert doc["seeds"] == [r["seed"] for r in lines(out / "summaries.jsonl")]
+
+
 def test_a_sweep_shows_the_missions_warnings(write_mission: Any, tmp_path: Path) -> None:
     # In SHORT's "hold" X acts greedily, and no task learns it.
     code, output = invoke("sweep", write_mission(SHORT), "--seeds", "0", "--out", tmp_path / "s")
