@@ -218,7 +218,7 @@ class _Job(NamedTuple):
 #: A pool worker's copy of the sweep's loaded missions, one per variant (_start_worker).
 _WORKER_MISSIONS: list[LoadedMission] = []
 #: The pool's "start no run" (its parent's Ctrl-C), in a worker (_start_worker).
-_WORKER_STOP: list[EventLike] = []
+_WORKER_STOP: list[_EventLike] = []
 #: The run a pool worker has in hand, if any (_run_job), for its SIGTERM handler.
 _WORKER_RUN: list[MissionRun] = []
 #: Set in a pool worker by SIGTERM: it starts no run, and leaves (_worker_terminated).
@@ -227,7 +227,9 @@ _WORKER_LEAVING = threading.Event()
 LEAVE_GRACE_S = 2.0
 
 
-class EventLike(Protocol):
+class _EventLike(Protocol):
+    """A threading or multiprocessing Event, as a worker reads it."""
+
     def is_set(self) -> bool: ...
 
 
@@ -237,7 +239,7 @@ class _NotStarted(NamedTuple):
     seed: int
 
 
-def _start_worker(loaded: list[LoadedMission], stop: EventLike) -> None:
+def _start_worker(loaded: list[LoadedMission], stop: _EventLike) -> None:
     """A pool worker gets the missions once, as loaded before any run, not their file.
     Ctrl-C is the parent's, which sets ``stop`` (the jobs already queued to the workers
     then start no run); SIGTERM is the worker's own (_worker_terminated)."""
