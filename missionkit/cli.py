@@ -34,6 +34,26 @@ if TYPE_CHECKING:
 #: Invalid input: a bad file, a bad option (click's usage-error code too).
 EXIT_INVALID = 2
 
+
+def _no_type_for_flags() -> None:
+    """Typer 0.2x's help shows an on/off flag as ``--quiet <bool>``, as if it took a value
+    (``--quiet true`` is then refused): a flag's type column is left empty instead."""
+    import typer.core
+
+    option = typer.core.TyperOption
+    shown = getattr(option, "display_type_rich", None)
+    if shown is None or getattr(shown, "_flags_untyped", False):
+        return  # a typer that shows none, or patched already
+
+    def display_type_rich(self: typer.core.TyperOption, ctx: Any) -> str | None:
+        return None if self.is_flag and not self.count else shown(self, ctx)
+
+    display_type_rich._flags_untyped = True  # type: ignore[attr-defined]
+    option.display_type_rich = display_type_rich  # type: ignore[method-assign]
+
+
+_no_type_for_flags()
+
 SCHEMA_ID_PREFIX = "urn:missionkit:schema:"
 
 app = typer.Typer(
@@ -66,19 +86,29 @@ def _main(
     """Declarative missions for behavior-based AUV control with online-learned behaviors."""
 
 
+#: Columns of output to a file or a pipe (no terminal, no COLUMNS): a table as wide as it
+#: needs, up to this, so that a log's lines are whole.
+LOG_WIDTH = 200
+
+
 class _Console(Console):
     """A console whose reader may go away (``missionkit run ... | head``): from then on its
     output is dropped, and the command carries on to its end and its own exit code. Rich's
     own exits 1 at once, which in a run is a crash and in this CLI means a task failed.
     Output that cannot be written (``> /dev/full``, a full disk) is dropped the same way, so
     that a run whose files are fine is not a crash, and kept in :attr:`lost` for ``main``
-    to say at the end. A width of 0 (``COLUMNS=0``) is taken as none given."""
+    to say at the end. A width of 0 (``COLUMNS=0``) is taken as none given; written to a
+    file or a pipe with none given, the tables get :data:`LOG_WIDTH` (rich's 80 columns
+    broke a report's words in a log)."""
 
     lost: OSError | None = None
 
     def __init__(self, **kwargs: Any) -> None:
         super().__init__(**kwargs)
-        if self.width < 1:  # COLUMNS=0: rich would print nothing at all
+        given = os.environ.get("COLUMNS", "").strip() not in ("", "0")
+        if not given and not self.is_terminal:
+            self.width = LOG_WIDTH
+        elif self.width < 1:  # COLUMNS=0: rich would print nothing at all
             self.width = 80
 
     def on_broken_pipe(self) -> None:
@@ -259,7 +289,7 @@ def schema_text(profile: bool = False) -> str:
 @app.command()
 def schema(
     out_file: Annotated[
-        Path | None, typer.Option("--out", metavar="FILE", help="Write it here instead.")
+        str | None, typer.Option("--out", metavar="FILE", help="Write it here instead.")
     ] = None,
     profile: Annotated[
         bool, typer.Option("--profile", help="The schema of a vehicle profile file instead.")
@@ -272,29 +302,41 @@ def schema(
     if out_file is None:
         print_plain(text.removesuffix("\n"))
         return
-    if not _is_schema_or_absent(out_file):
-        print_plain(f"{out_file}: exists and is not a JSON Schema: not overwritten", err)
+    refused = _not_replaceable(out_file, "profile" if profile else "mission")
+    if refused:
+        print_plain(f"{out_file}: {refused}", err)
         raise typer.Exit(EXIT_INVALID)
     try:
-        write_atomic(out_file.resolve(), text.encode("utf-8"))  # a link's file, not the link
+        write_atomic(Path(out_file).resolve(), text.encode("utf-8"))  # a link's file
     except OSError as e:
         print_plain(f"{out_file}: cannot write: {_why(e)}", err)
         raise typer.Exit(EXIT_INVALID) from None
 
 
-def _is_schema_or_absent(path: Path) -> bool:
-    """Whether writing a schema to ``path`` loses nothing: no file there, or one of
-    missionkit's schemas (written before, to be brought up to date). A device or a pipe is
-    none, and is not read."""
+def _not_replaceable(out: str, kind: str) -> str | None:
+    """Why writing the ``kind`` schema to ``out`` would lose something, or None: there is no
+    file there, or missionkit's schema of that kind (written before, to be brought up to
+    date). A device or a pipe is not read."""
     from missionkit.telemetry import read_text
 
+    path = Path(out)
+    if path.is_dir():
+        return f"is a directory: give the file's name, such as {path / f'{kind}.schema.json'}"
+    if out.endswith(("/", os.sep)):
+        return "names a directory (it ends with '/'): give the file's name"
     if not path.exists() and not path.is_symlink():
-        return True
+        return None
     try:
         data = json.loads(read_text(path))
     except (OSError, UnicodeDecodeError, ValueError):  # another kind of file
-        return False
-    return isinstance(data, dict) and str(data.get("$id", "")).startswith(SCHEMA_ID_PREFIX)
+        data = None
+    found = str(data.get("$id", "")) if isinstance(data, dict) else ""
+    if not found.startswith(SCHEMA_ID_PREFIX):
+        return "exists and is not a JSON Schema of missionkit's: not overwritten"
+    if found != f"{SCHEMA_ID_PREFIX}{kind}":
+        other = found.removeprefix(SCHEMA_ID_PREFIX)
+        return f"holds the {other} schema, not the {kind} one: not overwritten"
+    return None
 
 
 def _plugin_specs() -> dict[str, Any]:
@@ -971,7 +1013,9 @@ def _print_grid(doc: dict[str, Any], target: Path) -> None:
     variants = doc["variants"]
     stopped = f" ({doc['stopped']})" if doc["stopped"] else ""
     seeds = max(v["seeds"] for v in variants)
-    title = f"{doc['mission']}: {len(variants)} variants, {plural(seeds, 'seed')}{stopped}"
+    title = (
+        f"{doc['mission']}: {plural(len(variants), 'variant')}, {plural(seeds, 'seed')}{stopped}"
+    )
     table = _report_table(title, [str(i + 1) for i in range(len(variants))])
     for m in dict.fromkeys(m for v in variants for m in v["brief"]):
         table.add_row(escape(m), *(escape(v["brief"].get(m, "-")) for v in variants))
@@ -1199,6 +1243,9 @@ def plot(
     if task is not None and (len(runs) > 1 or one_sweep):
         print_plain("--task: draws one run's part; several runs draw their convergence", err)
         raise typer.Exit(EXIT_INVALID)
+    missions = dict.fromkeys(str(r.mission.get("name")) for r in runs)
+    if len(missions) > 1:  # allowed (a variant renamed), but most likely a slip, as in compare
+        print_plain(f"note: the runs are of {len(missions)} missions: {', '.join(missions)}", err)
     try:
         if len(runs) == 1 and not one_sweep:
             # one task's figures apart from the whole run's, which have the same names
@@ -1209,8 +1256,8 @@ def plot(
     except OSError as e:  # where the figures go
         print_plain(f"{e.filename or out_dir or 'figures'}: cannot write: {_why(e)}", err)
         raise typer.Exit(EXIT_INVALID) from None
-    except UnknownTask as e:
-        print_plain(f"--task: {e}", err)
+    except UnknownTask as e:  # said as tree says a mission's: the place, the option, what
+        print_plain(f"{run_dirs[0]}: --task: {e}", err)
         raise typer.Exit(EXIT_INVALID) from None
     except ValueError as e:  # a run's file holds what no run of missionkit writes
         print_plain(f"{run_dirs[0] if len(runs) == 1 else 'the runs'}: cannot draw: {e}", err)
@@ -1281,7 +1328,8 @@ def _not_a_grid(directories: list[Path], instead: str) -> None:
             continue
         where = ", ".join(str(directory / n) for n in names)
         print_plain(
-            f"{directory}: a sweep of {len(names)} variants, each a sweep ({where}): {instead}",
+            f"{directory}: a sweep of {plural(len(names), 'variant')}, each a sweep ({where}): "
+            f"{instead}",
             err,
         )
         raise typer.Exit(EXIT_INVALID)

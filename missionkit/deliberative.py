@@ -15,7 +15,7 @@ from typing import Literal, NotRequired, TypedDict
 
 from missionkit.behaviors.learned import RewardWindow
 from missionkit.coordination import priority_for
-from missionkit.mission.base import plural
+from missionkit.mission.base import collision_text, plural
 from missionkit.mission.models import (
     AllCond,
     CollisionCond,
@@ -64,6 +64,8 @@ class StepFacts:
     acting: frozenset[str] = frozenset()
     #: of the task's ``finishing`` behaviors, those that are done (``Behavior.done``)
     done: frozenset[str] = frozenset()
+    #: the boundary the first of ``new_collisions`` met ("wall", "floor", "surface")
+    hit: str | None = None
 
 
 def active_command(commands: Sequence[TeleopCommand], t: float) -> TeleopCommand | None:
@@ -248,7 +250,7 @@ class ActiveTask:
             reasons = [self.holds(c, t, facts) for c in cond.all]
             return " and ".join(r for r in reasons if r) if all(reasons) else None
         if isinstance(cond, CollisionCond):
-            return "collision with the tank" if facts.new_collisions > 0 else None
+            return collision_text(facts.hit) if facts.new_collisions > 0 else None
         if isinstance(cond, WallDistanceCond):
             d = facts.wall_distance
             return (

@@ -14,6 +14,8 @@ from rich.panel import Panel
 from rich.table import Table
 from rich.text import Text
 
+from missionkit.mission.base import collision_text
+
 if TYPE_CHECKING:  # `missionkit show` needs neither the simulator nor numpy
     from collections.abc import Sequence
 
@@ -263,7 +265,8 @@ def events_timeline(events: list[dict[str, Any]]) -> Table:
         elif kind == "converged":
             text = f"{e['dof']} converged after {e['iterations']} iterations"
         elif kind == "collision":
-            text = Text(f"collision with the tank ({e['total']} so far)", style="red")
+            what = collision_text(e.get("boundary"))  # older runs' events name none
+            text = Text(f"{what} ({e['total']} so far)", style="red")
         elif kind == "divergence":
             text = Text(f"{e['dof']} stopped learning: {e['reason']}", style="red")
         elif kind == "learner_error":

@@ -30,6 +30,7 @@ from typing import TYPE_CHECKING, Any, NamedTuple
 import numpy as np
 
 from missionkit.atomic import write_atomic
+from missionkit.mission.base import did_you_mean
 from missionkit.mission.models import CONVERGENCE_THRESHOLD
 from missionkit.mission.profile import TARGET_VARIABLES
 from missionkit.telemetry import (
@@ -278,7 +279,9 @@ def draw_run(
 
     if task is not None and task not in (names := dict.fromkeys(run.columns["task"])):
         have = ", ".join(names) or "none yet"
-        raise UnknownTask(f"{run.path} has no task {task!r} (it ran: {have})")
+        raise UnknownTask(
+            f"the run has no task {task!r}{did_you_mean(task, names)} (it ran: {have})"
+        )
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     written = [save_figure(trajectory_figure(run, task), out / f"trajectory.{fmt}")]

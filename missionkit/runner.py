@@ -285,13 +285,15 @@ class MissionRun:
         self.layer.feedback(final.action)
         # 4. low-level control -> 5. vehicle -> 6. world, at the control period
         setpoint = final.action * self.vmax
-        new_collisions = 0
+        new_collisions, hit = 0, None
         dt = self.period / self.n_control
         for _ in range(self.n_control):
             eta_m, nu_m = self.positioning.measure(self.vehicle.eta, self.vehicle.nu)
             thrusts = self.control.step(setpoint, nu_m, eta_m)
             info = self.vehicle.step(thrusts, dt, self.tank, self.current)
-            new_collisions += info.collisions
+            if info.collisions:
+                new_collisions += info.collisions
+                hit = hit or info.boundary
             self.target.step(dt, self.vehicle.eta)
         self.t = round(self.t + self.period, 9)
         self.steps += 1
@@ -308,7 +310,7 @@ class MissionRun:
         )
         finishing = self.task.finishing
         done = frozenset(b for b in finishing if self.layer[b].done) if finishing else _NOBODY
-        facts = StepFacts(seen, new_collisions, wall, rewards, acting, done)
+        facts = StepFacts(seen, new_collisions, wall, rewards, acting, done, hit)
         # 7. telemetry (only for a run directory to write it to)
         row = None if self.dir is None else self._row(obs, readings, responses, final, facts)
         return facts, row
@@ -629,7 +631,12 @@ class MissionRun:
             if facts.target_seen != seen_before:
                 self._event("target_found" if facts.target_seen else "target_lost")
             if facts.new_collisions:
-                self._event("collision", count=facts.new_collisions, total=self.collisions)
+                self._event(
+                    "collision",
+                    count=facts.new_collisions,
+                    total=self.collisions,
+                    boundary=facts.hit,
+                )
             for ref in self.layer.newly_diverged():
                 reason = self.layer.divergence_reason(ref) or ""
                 self.records[ref].divergences.append((round(self.t, 6), reason))

@@ -799,15 +799,18 @@ def _not_succeeded(run: dict[str, Any]) -> collections.Counter[tuple[str, str]]:
 
 
 def failed(runs: Sequence[dict[str, Any]]) -> list[str]:
-    """One line per run that did not succeed, naming the tasks that did not: what to look
-    at first."""
+    """One line per run that did not succeed, naming the tasks that did not and why (the
+    last attempt's reason): what to look at first."""
     lines = []
     for r in runs:
         if r["outcome"] != "success":
+            why = {(t["name"], t["outcome"]): t.get("reason") for t in r["tasks"]}  # the last
             bad = [
-                f"{t} {o}" + (f" x{v}" if v > 1 else "") for (t, o), v in _not_succeeded(r).items()
+                f"{t} {o}" + (f" x{v}" if v > 1 else "") + (f": {why[t, o]}" if why[t, o] else "")
+                for (t, o), v in _not_succeeded(r).items()
             ]
-            error = f"; {r['error']}" if "error" in r else ""
+            said = "error" not in r or any(r["error"] in (w or "") for w in why.values())
+            error = "" if said else f"; {r['error']}"
             lines.append(f"seed {r['seed']}: {r['outcome']} ({', '.join(bad)}{error})")
     return lines
 

@@ -145,7 +145,7 @@ def test_failing_seeds_exit_1_and_say_how_to_run_them_again(
     code, output = invoke("sweep", path, *args)
     assert code == 1
     for seed in (4, 5):
-        assert f"seed {seed}: failure (learn_yaw failure)" in output
+        assert f"seed {seed}: failure (learn_yaw failure: timeout after 6.9 s)" in output
         replay = f"missionkit run {path} --seed {seed} --set tasks.0.timeout=6.9"
         assert replay in output
     report = json.loads((out / "report.json").read_text())["report"]

@@ -180,8 +180,8 @@ def test_a_profile_file_is_validated_as_a_profile(tmp_path: Path) -> None:
     assert code == 2
     line = next(i for i, t in enumerate(mine.read_text().splitlines(), 1) if "mass: -1" in t)
     assert out.splitlines() == [
+        "--set:1:17: behavior_period: expected a number, got the string 'fast'",  # first
         f"{mine}:{line}:9: physics.mass: must be > 0 (got -1)",
-        "--set:1:17: behavior_period: expected a number, got the string 'fast'",
     ]
     # A mission's field set on it: still a profile, told the field is not one of its own.
     code, out, _ = run("validate", str(PROFILES[1]), "--set", "world.hold_depth=0.5")
@@ -201,6 +201,19 @@ def test_a_terminal_width_of_zero_still_shows_the_output() -> None:
     shown = done.stdout.decode().splitlines()
     assert shown[0] == "uris_follow: hybrid coordinator, k=2; vehicle uris (x, z, yaw)"
     assert any("dominant: wall_avoidance (repulsion)" in line for line in shown)
+
+
+def test_output_to_a_file_gets_whole_lines(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Not a terminal and no COLUMNS: rich's 80 columns broke a report's words in a log."""
+    import io
+
+    from missionkit.cli import LOG_WIDTH, _Console
+
+    monkeypatch.delenv("COLUMNS", raising=False)
+    console = _Console(file=io.StringIO(), soft_wrap=True)
+    assert console.width == LOG_WIDTH > 80
+    monkeypatch.setenv("COLUMNS", "100")  # a width asked for is kept
+    assert _Console(file=io.StringIO(), soft_wrap=True).width == 100
 
 
 def test_a_weight_that_is_not_mass_times_g_is_warned_of(tmp_path: Path) -> None:
@@ -227,7 +240,8 @@ def test_a_weight_that_is_not_mass_times_g_is_warned_of(tmp_path: Path) -> None:
     mission.write_text(re.sub(r"(?m)^vehicle: uris\b", "vehicle: mine.yaml", shipped))
     code, out, _ = run("validate", str(mission))
     assert code == 0 and out.splitlines()[0] == warning
-    code, out, _ = run("validate", str(mine), "--set", "physics.weight=294.3")  # within 1%
+    within = ("--set", "physics.weight=294.3", "--set", "physics.buoyancy=296.7")  # 1%, trim
+    code, out, _ = run("validate", str(mine), *within)
     assert code == 0 and out.splitlines() == [
         f"✓ {mine}: valid vehicle profile 'uris' (3 DOFs, 4 thrusters)"
     ]
@@ -249,7 +263,9 @@ def test_schema_out_never_overwrites_what_is_not_a_schema(tmp_path: Path) -> Non
     mission = tmp_path / "mine.yaml"
     mission.write_text(SHIPPED[0].read_text(encoding="utf-8"), encoding="utf-8")
     code, _, err = run("schema", "--out", str(mission))
-    assert code == 2 and err == f"{mission}: exists and is not a JSON Schema: not overwritten\n"
+    assert code == 2 and err == (
+        f"{mission}: exists and is not a JSON Schema of missionkit's: not overwritten\n"
+    )
     assert mission.read_text(encoding="utf-8") == SHIPPED[0].read_text(encoding="utf-8")
     other = tmp_path / "other.schema.json"  # a schema, but another tool's
     other.write_text('{"$schema": "https://json-schema.org/draft/2020-12/schema"}')
@@ -263,6 +279,25 @@ def test_schema_out_never_overwrites_what_is_not_a_schema(tmp_path: Path) -> Non
     assert code == 0 and old.read_text(encoding="utf-8") == schema_text()
     assert link.is_symlink()
     assert run("schema", "--out", "/dev/null")[0] == 2  # a device is never read
+    code, _, err = run("schema", "--profile", "--out", str(old))  # the other kind's
+    assert (
+        code == 2
+        and err == f"{old}: holds the mission schema, not the profile one: not overwritten\n"
+    )
+    assert old.read_text(encoding="utf-8") == schema_text()
+
+
+def test_schema_out_names_a_file_not_a_directory(tmp_path: Path) -> None:
+    code, _, err = run("schema", "--out", str(tmp_path))
+    hint = tmp_path / "mission.schema.json"
+    assert (
+        code == 2 and err == f"{tmp_path}: is a directory: give the file's name, such as {hint}\n"
+    )
+    code, _, err = run("schema", "--out", f"{tmp_path}/new/")  # a directory meant, not there
+    assert code == 2 and err.endswith(
+        "names a directory (it ends with '/'): give the file's name\n"
+    )
+    assert list(tmp_path.iterdir()) == []
 
 
 def test_a_profile_whose_thrusters_cannot_drive_a_dof() -> None:
@@ -458,3 +493,60 @@ def test_no_help_text_is_lost_to_its_markup() -> None:
         ]
         for text in texts:
             assert " ".join(text.replace("`", "").split()) in shown, (name, text)
+
+
+def test_the_help_shows_a_flag_without_a_value() -> None:
+    """``--quiet <bool>`` read as an option that takes a value; ``--quiet true`` is refused."""
+    import typer.core
+    import typer.main
+
+    group = typer.main.get_command(app)
+    assert isinstance(group, typer.core.TyperGroup)
+    for name, command in group.commands.items():
+        result = CliRunner().invoke(app, [name, "--help"], terminal_width=100)
+        rows = {line.split()[1]: line for line in result.output.splitlines() if "│ --" in line}
+        for p in command.params:
+            if not isinstance(p, typer.core.TyperOption) or p.hidden:
+                continue
+            row = rows[p.opts[0]]
+            if p.is_flag:
+                assert "<bool>" not in row, (name, row)
+            elif p.metavar:
+                assert p.metavar in row, (name, row)
+    assert "<bool>" not in CliRunner().invoke(app, ["--help"]).output
+
+
+@pytest.mark.parametrize(
+    ("value", "expected"),
+    [
+        (
+            "physics.buoyancy=240",
+            "--set:1:18: physics.buoyancy: buoyancy exceeds weight by 22.2 N, more than the 20 N "
+            "of heave the thrusters give: the vehicle rises to the surface with them at full and "
+            "cannot hold a depth",
+        ),
+        (
+            "physics.buoyancy=190",
+            "--set:1:18: physics.buoyancy: weight exceeds buoyancy by 27.8 N, more than the 20 N "
+            "of heave the thrusters give: the vehicle sinks to the floor with them at full and "
+            "cannot hold a depth",
+        ),
+    ],
+)
+def test_a_net_buoyancy_the_thrusters_cannot_cancel_is_an_error(value: str, expected: str) -> None:
+    """URIS's two 10 N vertical thrusters hold at most 20 N of buoyancy - weight; beyond it
+    the run would end at its first touch of the surface (or floor), read as a collision."""
+    code, out, _ = run("validate", str(PROFILES[1]), "--set", value)
+    assert code == 2 and out.splitlines() == [expected]
+    code, out, _ = run("validate", str(PROFILES[1]), "--set", "physics.buoyancy=237")  # 19.2 N
+    assert code == 0, out
+
+
+def test_a_net_buoyancy_without_heave_control_is_warned_of() -> None:
+    text = PROFILES[1].read_text(encoding="utf-8")
+    line = next(i for i, t in enumerate(text.splitlines(), 1) if t.startswith("  buoyancy:"))
+    code, out, _ = run("validate", str(PROFILES[1]), "--set", "dofs=[x, yaw]")
+    assert code == 0 and out.splitlines()[0] == (
+        f"{PROFILES[1]}:{line}:13: physics.buoyancy: warning: buoyancy exceeds weight by 2.4 N and "
+        "heave ('z') is not controlled: the vehicle rises to the surface"
+    )

@@ -11,6 +11,7 @@ from typing import Any
 
 import numpy as np
 import pytest
+import yaml
 from matplotlib.colors import to_hex
 from test_cli_run import invoke, summary
 
@@ -205,6 +206,14 @@ def test_several_runs_draw_their_convergence_side_by_side(
     code, output = invoke("plot", run_dir, other, "--out", out)
     assert code == 0, output
     assert figure_files(out) == {f"convergence_{X}.png", f"convergence_{YAW}.png"}
+    assert "note:" not in output
+    renamed = tmp_path / "renamed"  # the same run, said to be another mission's
+    shutil.copytree(other, renamed)
+    text = (renamed / "mission.yaml").read_text(encoding="utf-8")
+    name = yaml.safe_load(text)["name"]
+    (renamed / "mission.yaml").write_text(text.replace(f"name: {name}", "name: another", 1))
+    code, output = invoke("plot", run_dir, renamed, "--out", tmp_path / "figs2")
+    assert code == 0 and f"note: the runs are of 2 missions: {name}, another" in output
     runs = [RunData.read(run_dir), RunData.read(other)]
     curves = [learning_curve(r, YAW) for r in runs]
     lines = {line.get_label(): line for line in convergence_figure(runs, YAW).axes[0].lines}
@@ -253,7 +262,10 @@ def test_plot_of_something_else_exits_2(tmp_path: Path, make: str, message: str)
 def test_plot_of_a_task_the_run_did_not_run_exits_2(run_dir: Path, tmp_path: Path) -> None:
     code, output = invoke("plot", run_dir, "--task", "follow", "--out", tmp_path / "f")
     assert code == 2
-    assert "has no task 'follow' (it ran: learn_yaw, learn_x, hold)" in output
+    assert (
+        f"{run_dir}: --task: the run has no task 'follow' (it ran: learn_yaw, learn_x, hold)"
+        in (" ".join(output.split()))
+    )
     assert not (tmp_path / "f").exists()
 
 
@@ -262,6 +274,8 @@ def test_draw_run_refuses_a_task_the_run_did_not_run(run_dir: Path, tmp_path: Pa
     run = RunData.read(str(run_dir))  # a path as a string, too
     with pytest.raises(UnknownTask, match="has no task 'follow_circel' \\(it ran: learn_yaw"):
         draw_run(run, str(tmp_path / "f"), task="follow_circel")
+    with pytest.raises(UnknownTask, match="'learn_xx' \\(did you mean 'learn_x'\\?\\)"):
+        draw_run(run, str(tmp_path / "f"), task="learn_xx")
     assert not (tmp_path / "f").exists()
     assert draw_run(run, str(tmp_path / "f"), task="learn_yaw")[0].parent == tmp_path / "f"
 

@@ -223,6 +223,15 @@ def test_undecodable_bytes(tmp_path: Path) -> None:
     (d,) = problems(path)
     assert (d.line, d.col, d.path) == (3, 17, "")
     assert d.message.startswith("not UTF-16 (its BOM says so) text"), d.message
+    # bytes that only start as a BOM does (no zero byte, as UTF-16's ASCII keys would have)
+    path.write_bytes(codecs.BOM_UTF16_LE + b" garbage")
+    (d,) = problems(path)
+    assert (d.line, d.col) == (1, 1) and d.message == (
+        "not UTF-16 text, though its first bytes are that encoding's byte-order mark "
+        "(0xff 0xfe): not a text file?"
+    )
+    path.write_bytes("name: m\n".encode("utf-16"))  # real UTF-16 still reads
+    assert all("UTF-16" not in d.message for d in problems(path))
 
 
 def test_missing_file(tmp_path: Path) -> None:
@@ -313,6 +322,14 @@ def test_yaml_features_anchors_merges_and_numbers() -> None:
             "",
             "this line is indented to no mapping's keys: the mapping at line 2 has its keys "
             "at column 3",
+        ),
+        (
+            "tasks:\n  - name: x\n   until: []\n",
+            3,
+            4,
+            "",
+            "this line is indented to no mapping's keys: the list item at line 2 has its keys "
+            "at column 5",
         ),
         (
             "a:\n  b: 1\n   c: 2\n",

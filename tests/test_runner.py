@@ -128,6 +128,27 @@ def test_the_mission_seed_is_the_default(write_mission: Any) -> None:
 # --------------------------------------------------------------------------- outcomes
 
 
+def test_a_collision_names_the_boundary_it_met(write_mission: Any, tmp_path: Path) -> None:
+    """Heaving up into the surface: the reason and the event say so (a vehicle too buoyant
+    to dive read as one that had run into the wall)."""
+    path = write_mission(
+        [
+            {
+                "name": "up",
+                "behaviors": ["teleoperation"],
+                "events": [{"teleoperate": {"at": 0.0, "duration": 60.0, "action": {"z": -1.0}}}],
+                "until": [{"duration": 60}],
+            }
+        ],
+        world={k: v for k, v in BASE_MISSION["world"].items() if k != "hold_depth"},
+    )
+    result = run_mission(load_mission(path), RunOptions(out=tmp_path / "run"))
+    assert result.outcome == "aborted"
+    assert result.summary["tasks"][0]["reason"] == "collision with the tank's surface"
+    events = [json.loads(x) for x in (tmp_path / "run" / "events.jsonl").read_text().splitlines()]
+    assert [e["boundary"] for e in events if e["event"] == "collision"] == ["surface"]
+
+
 def test_collision_aborts_the_mission(write_mission: Any, tmp_path: Path) -> None:
     """Teleoperated backwards into the wall with wall avoidance off: the default abort
     condition (a collision) ends the mission."""
@@ -150,10 +171,10 @@ def test_collision_aborts_the_mission(write_mission: Any, tmp_path: Path) -> Non
     assert s["safety"]["min_wall_distance_m"] <= 0.0 + 1e-6
     assert [t["name"] for t in s["tasks"]] == ["reverse_into_wall"]
     assert s["tasks"][0]["outcome"] == "aborted"
-    assert "collision" in s["tasks"][0]["reason"]
+    assert s["tasks"][0]["reason"] == "collision with the tank's wall"
     assert s["sim_time_s"] < 60
     events = [json.loads(x) for x in (tmp_path / "run" / "events.jsonl").read_text().splitlines()]
-    assert any(e["event"] == "collision" for e in events)
+    assert [e["boundary"] for e in events if e["event"] == "collision"] == ["wall"]
     cols = read_telemetry(tmp_path / "run" / "telemetry.csv")
     assert int(cols["collisions"][-1]) == s["safety"]["collisions"]
 

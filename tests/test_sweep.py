@@ -281,7 +281,9 @@ def test_a_run_that_crashes_is_a_failed_run_of_the_sweep(
     crashed = runs[1]
     assert crashed["error"] == "ZeroDivisionError: seed 1's bug" and crashed["steps"] == 4
     assert crashed["tasks"][0]["outcome"] == "failure"
-    assert failed(runs) == ["seed 1: failure (learn_yaw failure; ZeroDivisionError: seed 1's bug)"]
+    assert failed(runs) == [
+        "seed 1: failure (learn_yaw failure: the run crashed: ZeroDivisionError: seed 1's bug)"
+    ]
     assert dict(report(runs))["missions that succeed"] == share(2, 3)
 
 
@@ -366,11 +368,12 @@ def test_a_task_that_failed_again_and_again_counts_once_a_run() -> None:
     runs = [_summary(s, False, 100, 0.9) for s in range(3)]
     retried = {"name": "learn", "outcome": "failure"}
     runs[0]["tasks"][:0] = [dict(retried) for _ in range(9)]
+    runs[0]["tasks"][8]["reason"] = "timeout after 60 s"  # the last attempt's
     runs[2]["tasks"].insert(0, dict(retried))
     rows = dict(report(runs, "follow"))
     assert rows["tasks that did not succeed"] == "learn (failure): 2 runs (10 attempts)"
     assert failed(runs) == [
-        "seed 0: failure (learn failure x9)",
+        "seed 0: failure (learn failure x9: timeout after 60 s)",
         "seed 1: failure ()",
         "seed 2: failure (learn failure)",
     ]

@@ -83,12 +83,24 @@ def check_seed(seed: object) -> int:
     return int(seed)
 
 
+def collision_text(boundary: str | None) -> str:
+    """How a collision reads in a task's reason and on the display: the tank's surface, say,
+    tells a vehicle too buoyant to dive from one that ran into the wall."""
+    return f"collision with the tank's {boundary}" if boundary else "collision with the tank"
+
+
 def plural(n: int, noun: str) -> str:
     """``n`` and ``noun``, an -s added unless ``n`` is 1: "1 seed", "2 seeds"."""
     return f"{n} {noun}{'s' * (n != 1)}"
 
 
+def closest(name: str, candidates: Iterable[str]) -> str | None:
+    """The candidate ``name`` is most likely a misspelling of, if any is close."""
+    close = difflib.get_close_matches(name, list(candidates), n=1, cutoff=0.6)
+    return close[0] if close else None
+
+
 def did_you_mean(name: str, candidates: Iterable[str]) -> str:
     """A " (did you mean 'x'?)" suffix for a misspelt name, or ''."""
-    close = difflib.get_close_matches(name, list(candidates), n=1, cutoff=0.6)
-    return f" (did you mean '{close[0]}'?)" if close else ""
+    close = closest(name, candidates)
+    return f" (did you mean '{close}'?)" if close else ""

@@ -14,7 +14,7 @@ from typing import cast
 
 from pydantic import BaseModel
 
-from missionkit.mission.base import DOF_NAMES, Dof, Path, Problem, did_you_mean
+from missionkit.mission.base import DOF_NAMES, Dof, Path, Problem, closest, did_you_mean
 from missionkit.mission.errors import dotted
 from missionkit.mission.models import (
     BUILTIN_BEHAVIORS,
@@ -73,22 +73,24 @@ def cross_check(
 
 def priority_problems(priority: Sequence[str], behaviors: Collection[str]) -> list[Problem]:
     """The priority list against the declared behaviors: a name not declared or listed twice,
-    a behavior not listed.
+    a behavior not listed (unless a misspelt name in the list is taken for it).
 
     Needs only the names, so the loader also runs it on a file whose fields do not validate:
     the most common slip, a behavior renamed in one place only, shows with the field errors.
     """
     problems: list[Problem] = []
     first: dict[str, int] = {}
+    misspelt: set[str] = set()  # behaviors a misspelt name of priority stands for
     for i, name in enumerate(priority):
         if name not in behaviors:
             problems.append(Problem(("priority", i), _undeclared(name, behaviors)))
+            misspelt.add(closest(name, behaviors) or name)
         elif name in first:
             message = f"'{name}' is listed twice (first at priority.{first[name]})"
             problems.append(Problem(("priority", i), message))
         first.setdefault(name, i)
-    for name in behaviors:
-        if name not in priority:
+    for name in behaviors:  # one a misspelling stands for is said in its "did you mean"
+        if name not in priority and name not in misspelt:
             message = (
                 f"behavior '{name}' is not in priority: add it to the priority list "
                 "(highest priority first)"
@@ -448,15 +450,20 @@ class _Checker:
                 (*path, "name"),
                 f"task '{task.name}' never ends: give it 'until' conditions or a 'timeout'",
             )
+        elif not task.until and task.on_failure != "continue":
+            self.warn(
+                (*path, "timeout"),
+                f"task '{task.name}' has no 'until' conditions, so only its timeout ends it, "
+                "and a timeout fails it: for a task that lasts a while, "
+                f"'until: [{{duration: {_g(task.timeout or 0.0)}}}]'",
+            )
         self.failure_handling(path, task)
         if task.behaviors is not None:
             for j, name in enumerate(task.behaviors):
                 if name in task.behaviors[:j]:
                     self.add((*path, "behaviors", j), f"'{name}' is already in this list")
-                elif self.declared(name, (*path, "behaviors", j)) and name not in self.m.priority:
-                    self.add(
-                        (*path, "behaviors", j), f"'{name}' has no priority: add it to priority"
-                    )
+                else:  # one not in priority is said once, at its declaration
+                    self.declared(name, (*path, "behaviors", j))
         listed_in: dict[str, str] = {}  # DOF ref -> the first mode list naming it
         for key in ("learn", "adapt", "idle"):
             refs = getattr(task, key)
@@ -658,7 +665,7 @@ class _Checker:
             self.add(path, f"'{name}' is a {kind} behavior: it is never done ({kinds} are)")
         elif isinstance(spec, NavigationBehavior) and spec.loop:
             self.add(path, f"'{name}' loops over its way-points: it is never done")
-        elif not _runs(task, name) or name not in self.m.priority:
+        elif not _runs(task, name):  # one not in priority is said at its declaration
             self.add(path, f"'{name}' does not run in this task: it is never done")
 
     def threshold(self, cond: ConvergedCond, path: Path) -> None:

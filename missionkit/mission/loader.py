@@ -279,14 +279,15 @@ def _at(source: SourceMap, problem: Problem) -> Diagnostic:
 
 
 def _ordered(diagnostics: Iterable[Diagnostic], main_file: str) -> list[Diagnostic]:
-    """Unique diagnostics, the mission file's first, then ``--set``'s, then others', by place."""
+    """Unique diagnostics, ``--set``'s first (the change just made, most likely the cause of
+    the others), then the mission file's, then others', by place."""
     unique = dict.fromkeys(diagnostics)
     return sorted(unique, key=lambda d: (_rank(d.file, main_file), d.file, d.line, d.col))
 
 
 def _rank(file: str, main_file: str) -> int:
-    """The mission file's diagnostics first, then the options', then other files'."""
-    return 0 if file == main_file else 1 if file.startswith("--") else 2
+    """The options' diagnostics first, then the mission file's, then other files'."""
+    return 0 if file.startswith("--") else 1 if file == main_file else 2
 
 
 def _yaml_text(data: Mapping[str, Any]) -> str:

@@ -261,6 +261,7 @@ class VehicleProfile(StrictModel):
                         f"controlled in '{d}'",
                     )
                 )
+        out += self._trim_problems()
         camera = self.sensors.camera
         if camera is not None and camera.min_range >= camera.max_range:
             out.append(
@@ -316,6 +317,39 @@ class VehicleProfile(StrictModel):
             # the loops are judged as the simulator integrates them: not once it diverges
             out += self._stiffness_problems(columns) or self._loop_problems()
         return out
+
+    def _trim_problems(self) -> list[Problem]:
+        """Buoyancy - weight the thrusters cannot cancel: the vehicle rises to the surface
+        (or sinks to the floor) with its vertical thrust at full, and the run ends at its
+        first collision. Uncontrolled in heave, any difference carries it there."""
+        ph = self.physics
+        net = ph.buoyancy - ph.weight
+        if net == 0.0:
+            return []
+        drift = "rises to the surface" if net > 0 else "sinks to the floor"
+        excess = (
+            f"buoyancy exceeds weight by {net:.4g} N"
+            if net > 0
+            else f"weight exceeds buoyancy by {-net:.4g} N"
+        )
+        if "z" not in self.dofs:
+            return [
+                Problem(
+                    ("physics", "buoyancy"),
+                    f"{excess} and heave ('z') is not controlled: the vehicle {drift}",
+                    warning=True,
+                )
+            ]
+        limit = self.force_limits()["z"]
+        if limit == 0.0 or abs(net) < limit:  # 0: no heave thrust at all, said of 'dofs'
+            return []
+        return [
+            Problem(
+                ("physics", "buoyancy"),
+                f"{excess}, more than the {limit:.4g} N of heave the thrusters give: the "
+                f"vehicle {drift} with them at full and cannot hold a depth",
+            )
+        ]
 
     def _loop_problems(self) -> list[Problem]:
         """Gains the sampled loops cannot take (:mod:`missionkit.mission.stability`): each

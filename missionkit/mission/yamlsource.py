@@ -327,6 +327,12 @@ def _syntax_message(e: yaml.MarkedYAMLError, text: str) -> str:
             f"{context.line + 1} has its keys at column {context.column + 1} (indent it as "
             "they are, or end the line above with ':' to start a mapping under it)"
         )
+    keys = _item_keys_column(e, text)
+    if keys is not None and context is not None:
+        return (
+            f"this line is indented to no mapping's keys: the list item at line "
+            f"{context.line + 1} has its keys at column {keys} (indent it as they are)"
+        )
     if e.problem == "mapping values are not allowed here":
         return (
             "a ':' inside a value (this line indented deeper than the keys above it, or a "
@@ -340,6 +346,22 @@ def _syntax_message(e: yaml.MarkedYAMLError, text: str) -> str:
         indenting = not before.strip()
         message += " (indent with spaces, not tabs)" if indenting else " (a space, not a tab)"
     return message
+
+
+def _item_keys_column(e: yaml.MarkedYAMLError, text: str) -> int | None:
+    """The column (1-based) of a list item's mapping keys when the error is a line indented
+    between the item's '-' and those keys ("- name: a" then " behaviors: ..."), else None."""
+    at, context = e.problem_mark, e.context_mark
+    if at is None or context is None or e.context != "while parsing a block collection":
+        return None
+    lines = text.splitlines()
+    if context.line >= len(lines) or not (e.problem or "").startswith("expected <block end>"):
+        return None
+    item = lines[context.line]
+    if item[context.column : context.column + 2] != "- ":
+        return None
+    keys = len(item) - len(item[context.column + 1 :].lstrip(" "))
+    return keys + 1 if context.column < at.column < keys else None
 
 
 def _line_col(text: str, index: int) -> tuple[int, int]:
@@ -413,6 +435,14 @@ def _decode(raw: bytes, file: str) -> str:
             break
     else:
         encoding = "utf-8-sig"
+    if encoding != "utf-8-sig" and len(raw) > len(bom) and b"\0" not in raw[len(bom) :]:
+        # A mission's keys are ASCII, which UTF-16 and UTF-32 write with zero bytes: bytes
+        # that only start like a BOM decode to nonsense (CJK, mostly), not to an error.
+        message = (
+            f"not {encoding.upper()} text, though its first bytes are that encoding's "
+            f"byte-order mark ({' '.join(f'{b:#04x}' for b in bom)}): not a text file?"
+        )
+        raise MissionInvalid([Diagnostic(file, 1, 1, "", message)])
     try:
         return raw.decode(encoding)
     except UnicodeDecodeError as e:

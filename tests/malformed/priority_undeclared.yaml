@@ -1,6 +1,6 @@
 # a misspelt name in priority (so the real one is missing from it)
 # expect: 26:28: priority.1: 'target_folowing' is not a declared behavior (did you mean 'target_following'?)
-# expect: 13:3: behaviors.target_following: behavior 'target_following' is not in priority: add it
+# (the behavior it stands for is not said again to be missing from priority: one slip, one error)
 name: m
 vehicle: uris
 world:
