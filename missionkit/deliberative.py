@@ -64,7 +64,8 @@ class StepFacts:
     acting: frozenset[str] = frozenset()
     #: of the task's ``finishing`` behaviors, those that are done (``Behavior.done``)
     done: frozenset[str] = frozenset()
-    #: the boundary the first of ``new_collisions`` met ("wall", "floor", "surface")
+    #: the boundary the hull touched this step, first ("wall", "floor", "surface"; a new
+    #: contact or one that goes on), None if it touched none
     hit: str | None = None
 
 
@@ -198,7 +199,7 @@ class ActiveTask:
     @property
     def least_wall(self) -> float | None:
         """The least hull-to-wall distance over the task's steps (m; None before a step)."""
-        return round(self.min_wall, 6) if self.steps else None
+        return round(self.min_wall, 6) + 0.0 if self.steps else None  # + 0.0: no "-0.0"
 
     def expectations(self, judged: bool = True) -> list[Verdict]:
         """Each of the task's ``expect`` bars with the value measured; ``met`` is None when
@@ -250,7 +251,7 @@ class ActiveTask:
             reasons = [self.holds(c, t, facts) for c in cond.all]
             return " and ".join(r for r in reasons if r) if all(reasons) else None
         if isinstance(cond, CollisionCond):
-            return collision_text(facts.hit) if facts.new_collisions > 0 else None
+            return collision_text(facts.hit) if facts.hit is not None else None
         if isinstance(cond, WallDistanceCond):
             d = facts.wall_distance
             return (
@@ -314,5 +315,7 @@ def _describe(cond: Condition) -> str:
     if isinstance(cond, ConvergedCond):
         s = cond.spec
         return f"{s.dof} converged (mean{s.window} >= {s.threshold:g})"
+    if isinstance(cond, CollisionCond):
+        return "a collision"
     ((key, value),) = cond.model_dump().items()
     return f"{key} {value:g}" if isinstance(value, float) else f"{key} {value}"

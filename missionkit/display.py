@@ -7,7 +7,7 @@ from types import TracebackType
 from typing import TYPE_CHECKING, Any
 
 from rich import box
-from rich.console import Console, Group
+from rich.console import Console, Group, RenderableType
 from rich.live import Live
 from rich.markup import escape
 from rich.panel import Panel
@@ -15,6 +15,7 @@ from rich.table import Table
 from rich.text import Text
 
 from missionkit.mission.base import collision_text
+from missionkit.mission.profile import CAMERA_VARIABLES
 
 if TYPE_CHECKING:  # `missionkit show` needs neither the simulator nor numpy
     from collections.abc import Sequence
@@ -233,9 +234,10 @@ def summary_table(summary: dict[str, Any]) -> Group:
         f"min wall distance {number(safety['min_wall_distance_m'], '.3f')} m, "
         f"collisions {safety['collisions']}"
     )
+    parts: list[RenderableType] = [title, tasks, *([learn] if summary["learning"] else []), foot]
     if summary.get("error"):
-        return Group(title, tasks, learn, foot, Text(f"the run crashed: {summary['error']}", "red"))
-    return Group(title, tasks, learn, foot)
+        parts.append(Text(f"the run crashed: {summary['error']}", "red"))
+    return Group(*parts)
 
 
 def events_timeline(events: list[dict[str, Any]]) -> Table:
@@ -289,11 +291,15 @@ def events_timeline(events: list[dict[str, Any]]) -> Table:
 POLICY_ROWS = tuple(i / 4 for i in range(-4, 5))
 
 
-def policy_rows(values: Sequence[float]) -> tuple[float, ...]:
-    """Where the policy view reads a DOF whose samples have these first state values."""
+def policy_rows(values: Sequence[float], name: str = "f_x") -> tuple[float, ...]:
+    """Where the policy view reads a DOF whose samples have these first state values: a
+    camera code's whole range [-1, 1] when they lie in it, else (a wall distance, say,
+    never negative) the samples' span, around the one value if there is only one."""
     lo, hi = min(values, default=-1.0), max(values, default=1.0)
-    if lo >= -1.0 and hi <= 1.0:
+    if name in CAMERA_VARIABLES and lo >= -1.0 and hi <= 1.0:
         return POLICY_ROWS
+    if hi - lo < 1e-9:  # one value: nine rows of it would say nothing
+        lo, hi = lo - 1.0, hi + 1.0
     step = (hi - lo) / (len(POLICY_ROWS) - 1)
     return tuple(lo + i * step for i in range(len(POLICY_ROWS)))
 
@@ -305,7 +311,7 @@ def policy_table(ref: str, learner: SONQL, names: Sequence[str]) -> Table:
     learned (URIS's X reversing with the target far, README "What still fails")."""
     db = learner.database
     states = db.states.tolist()
-    rows = policy_rows([s[0] for s in states])
+    rows = policy_rows([s[0] for s in states], names[0])
     near = [0] * len(rows)
     for s in states:
         near[min(range(len(rows)), key=lambda i: abs(rows[i] - s[0]))] += 1

@@ -169,7 +169,8 @@ class DofEnv(gymnasium.Env[np.ndarray, np.int64]):
     """One learned DOF of a mission, learned by the agent (see the module's docstring).
 
     ``seed``: the first episode's (None: the mission's); each later episode the next one,
-    unless ``reset(seed=...)`` says. ``out``: a folder to write each episode's run directory
+    unless ``reset(seed=...)`` says (a seeded SB3 agent does, with its own seed, at its
+    first reset). ``out``: a folder to write each episode's run directory
     in (``episode-N``, what ``missionkit run`` writes, for ``missionkit plot``); None writes
     nothing. ``max_sim_time``: end an episode at this simulated time (a short variant).
     ``through``: the last task of an episode (None: the DOF's learning task; a later one,
@@ -233,6 +234,8 @@ class DofEnv(gymnasium.Env[np.ndarray, np.int64]):
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[np.ndarray, dict[str, Any]]:
+        if seed is not None:
+            seed = check_seed(seed)  # gymnasium's own refusal names no value
         super().reset(seed=seed)
         self._stop_episode()
         run_seed = self._next_seed if seed is None else seed
@@ -260,7 +263,8 @@ class DofEnv(gymnasium.Env[np.ndarray, np.int64]):
     def step(self, action: np.int64 | int) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         if self._seat is None:
             raise RuntimeError("step() before reset(), or after the episode ended")
-        if not self.action_space.contains(action):  # -1 would index the last action
+        # -1 would index the last action, True the second
+        if isinstance(action, bool | np.bool_) or not self.action_space.contains(action):
             n = len(self.actions)
             raise ValueError(f"action {action!r}: the index of a grid action, 0 to {n - 1}")
         self._seat.give(float(self.actions[int(action)]))

@@ -270,13 +270,15 @@ def converged_at(curve: FloatArray) -> int | None:
 
 
 def draw_run(
-    run: RunData, out: str | Path, fmt: str = "png", task: str | None = None
+    run: RunData | str | Path, out: str | Path, fmt: str = "png", task: str | None = None
 ) -> list[Path]:
     """Every figure of one run into ``out`` (made if missing); the files written. With
     ``task``, the trajectory and the time series show that task's rows only (UnknownTask,
-    nothing drawn, if the run has none of that name)."""
+    nothing drawn, if the run has none of that name). ``run`` may be its directory."""
     from missionkit.learning.sonql import SONQL
 
+    if not isinstance(run, RunData):
+        run = RunData.read(run)
     if task is not None and task not in (names := dict.fromkeys(run.columns["task"])):
         have = ", ".join(names) or "none yet"
         raise UnknownTask(

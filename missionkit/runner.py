@@ -13,7 +13,7 @@ import contextlib
 import math
 import threading
 import time
-from collections.abc import Callable, Iterable, Mapping
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from datetime import datetime
 from pathlib import Path
@@ -32,7 +32,7 @@ from missionkit.deliberative import (
     active_command,
 )
 from missionkit.mission.base import check_seed, is_real
-from missionkit.mission.loader import LoadedMission
+from missionkit.mission.loader import LoadedMission, load_mission
 from missionkit.mission.models import (
     CONVERGENCE_THRESHOLD,
     CONVERGENCE_WINDOW,
@@ -57,9 +57,9 @@ class RunOptions:
     and not as a run that stops for no reason (paths may be given as strings)."""
 
     seed: int | None = None  # None: the mission's own seed
-    out: Path | None = None  # None: no files (tests, sweeps that keep results in memory)
+    out: str | Path | None = None  # None: no files (tests, sweeps that keep results in memory)
     realtime: bool = False
-    weights: Path | None = None  # an earlier run directory (or its weights/ folder)
+    weights: str | Path | None = None  # an earlier run directory (or its weights/ folder)
     max_sim_time: float | None = None  # a safety net for sweeps; None: the tasks decide
     #: ``out`` was made, empty, by the caller to claim its name (the CLI does: two runs
     #: started at once never share one); else the run makes it, refusing one that exists
@@ -68,6 +68,9 @@ class RunOptions:
     def __post_init__(self) -> None:
         if self.seed is not None:
             self.seed = check_seed(self.seed)
+        for flag in ("realtime", "out_claimed"):  # "no" would be true
+            if not isinstance(getattr(self, flag), bool | np.bool_):
+                raise TypeError(f"{flag} must be True or False, got {getattr(self, flag)!r}")
         if self.out is not None:
             self.out = Path(self.out)
         if self.weights is not None:
@@ -202,7 +205,7 @@ class MissionRun:
         self.records = {ref: _DofRecord() for ref in self.learned}
         if options.weights is not None:
             try:
-                self.layer.load_weights(options.weights)
+                self.layer.load_weights(Path(options.weights))
             except (OSError, ValueError) as e:
                 raise WeightsError(str(e)) from e
         # Run state.
@@ -291,7 +294,7 @@ class MissionRun:
             eta_m, nu_m = self.positioning.measure(self.vehicle.eta, self.vehicle.nu)
             thrusts = self.control.step(setpoint, nu_m, eta_m)
             info = self.vehicle.step(thrusts, dt, self.tank, self.current)
-            if info.collisions:
+            if info.boundary is not None:  # touching: a new contact, or one that goes on
                 new_collisions += info.collisions
                 hit = hit or info.boundary
             self.target.step(dt, self.vehicle.eta)
@@ -541,7 +544,9 @@ class MissionRun:
         out = self.options.out
         if out is not None:
             inputs = self.loaded.run_files(self.seed)
-            self.dir = RunDirectory.create(out, self.columns, inputs, self.options.out_claimed)
+            self.dir = RunDirectory.create(
+                Path(out), self.columns, inputs, self.options.out_claimed
+            )
         self.wall_start = time.perf_counter()
         outcome = "success"
         try:
@@ -571,7 +576,7 @@ class MissionRun:
                     files.callback(self.dir.close)
                     files.callback(self.dir.summary, summary)
                     self.layer.save_weights(self.dir.weights_dir)
-        return RunResult(summary, out)
+        return RunResult(summary, None if out is None else Path(out))
 
     def _attempts(
         self, index: int, on_step: Callable[[MissionRun], None] | None
@@ -728,12 +733,27 @@ class MissionRun:
             **({"error": self.error} if self.error is not None else {}),
             "learning": learning,
             "safety": {
-                "min_wall_distance_m": round(self.min_wall, 6) if self.steps else None,
+                "min_wall_distance_m": round(self.min_wall, 6) + 0.0 if self.steps else None,
                 "collisions": self.collisions,
             },
         }
 
 
-def run_mission(loaded: LoadedMission, options: RunOptions | None = None) -> RunResult:
-    """Run a validated mission; a pure function of (mission, seed) but for wall times."""
+def load(path: str | Path, overrides: Sequence[str] = ()) -> LoadedMission:
+    """The mission file as ``missionkit run`` loads it, installed behavior plug-ins
+    included (:class:`~missionkit.mission.errors.MissionInvalid` if it is not valid)."""
+    from missionkit.behaviors.registry import plugin_specs
+
+    return load_mission(path, overrides, plugin_specs(strict=False))
+
+
+def run_mission(loaded: LoadedMission | str | Path, options: RunOptions | None = None) -> RunResult:
+    """Run a validated mission (or the mission file at a path, :func:`load`); a pure
+    function of (mission, seed) but for wall times."""
+    if isinstance(loaded, str | Path):
+        loaded = load(loaded)
+    elif not isinstance(loaded, LoadedMission):
+        raise TypeError(f"a mission is a LoadedMission or a file's path, got {loaded!r}")
+    if options is not None and not isinstance(options, RunOptions):
+        raise TypeError(f"options must be RunOptions(...), got {type(options).__name__}")
     return MissionRun(loaded, options or RunOptions()).run()

@@ -97,15 +97,18 @@ def run_dir(runs_dir: Path, seed: int) -> Path:
 
 
 def _load(path: str | Path, overrides: Sequence[str]) -> LoadedMission:
-    """The mission as ``missionkit run`` loads it, installed behavior plug-ins included."""
-    from missionkit.behaviors.registry import plugin_specs
-    from missionkit.mission.loader import load_mission
+    """The mission as ``missionkit run`` loads it (:func:`missionkit.runner.load`)."""
+    from missionkit.runner import load
 
-    return load_mission(path, overrides, plugin_specs(strict=False))
+    if not isinstance(path, str | os.PathLike):  # a LoadedMission: the workers load the file
+        raise TypeError(f"a sweep runs a mission file: give its path, got {path!r}")
+    return load(path, overrides)
 
 
 def checked_seeds(seeds: Iterable[int]) -> list[int]:
     """The seeds of a sweep, each once: a run is named by its seed (ValueError otherwise)."""
+    if not isinstance(seeds, Iterable) or isinstance(seeds, str):
+        raise TypeError(f"seeds are an iterable of integers (range(16), [3, 7]), got {seeds!r}")
     out = [check_seed(seed) for seed in seeds]
     if len(set(out)) < len(out):
         twice = next(s for i, s in enumerate(out) if s in out[:i])
@@ -668,13 +671,15 @@ def _seeds(seeds: list[int], most: int = 8) -> str:
     return f"{len(seeds)} ({listed})"
 
 
-def report(runs: Sequence[dict[str, Any]], focus: str | None = None) -> list[tuple[str, str]]:
+def report(runs: Iterable[dict[str, Any]], focus: str | None = None) -> list[tuple[str, str]]:
     """(measure, value) rows over the runs of one mission: outcomes, each learned DOF's
     iterations to converge and mean reward in the ``focus`` task (where the learned policy
     is put to work), each bar the tasks expect (:func:`expected`), safety and speed.
     ``missionkit sweep``'s default focus is the mission's ``Mission.focus_task()`` (None
     here: no task's mean rewards beyond the bars; a task no run reached has none either,
-    which the mission, not its runs, can tell from a misspelt name)."""
+    which the mission, not its runs, can tell from a misspelt name). ``runs`` may be
+    :func:`iter_sweep`'s iterator."""
+    runs = list(runs)
     n = len(runs)
     if not n:
         return [("runs", "0")]

@@ -154,20 +154,21 @@ class RunDirectory:
                 f.close()
 
 
-def regular(path: Path) -> Path:
+def regular(path: str | Path) -> Path:
     """``path``, or OSError if it is there but no regular file: a device or a pipe (a link
     to /dev/zero for a run's file) would be read without end."""
+    path = Path(path)
     if path.exists() and not path.is_file():
         raise OSError(errno.EINVAL, "not a regular file", str(path))
     return path
 
 
-def read_text(path: Path) -> str:
+def read_text(path: str | Path) -> str:
     """A run's or a sweep's file as text (OSError as :func:`regular` says, or unreadable)."""
     return regular(path).read_text(encoding="utf-8")
 
 
-def read_telemetry(path: Path) -> dict[str, list[str]]:
+def read_telemetry(path: str | Path) -> dict[str, list[str]]:
     """Columns of a ``telemetry.csv`` as lists of strings (tests and figures convert)."""
     with open(regular(path), newline="", encoding="utf-8") as f:
         reader = csv.reader(f)

@@ -290,6 +290,18 @@ def test_show_events_tells_the_run_as_a_timeline(write_mission: Any, tmp_path: P
     assert code == 2 and "no events" in output
 
 
+def test_the_policy_rows_span_what_the_state_variable_takes() -> None:
+    """A camera code reads over its whole [-1, 1]; a wall distance (never negative) over its
+    samples' span; a single sample gave nine rows of the same state."""
+    from missionkit.display import POLICY_ROWS, policy_rows
+
+    assert policy_rows([-0.3, 0.6], "f_x") == POLICY_ROWS
+    rows = policy_rows([0.2, 0.6], "wall_distance")
+    assert rows[0] == pytest.approx(0.2) and rows[-1] == pytest.approx(0.6)
+    single = policy_rows([1.58], "f_x")
+    assert len(set(single)) == len(POLICY_ROWS) and min(single) < 1.58 < max(single)
+
+
 def test_show_policy_tells_what_each_learned_dof_does(write_mission: Any, tmp_path: Path) -> None:
     from missionkit.display import POLICY_ROWS
     from missionkit.learning import SONQL
@@ -560,6 +572,10 @@ def test_the_summary_table_says_how_long_each_dof_learned_and_adapted() -> None:
         console.print(summary_table(s | {"weights": weights}))
         yaw = next(line for line in console.export_text().splitlines() if "b.yaw" in line)
         assert " ".join(yaw.split()[1:]) == f"{said} 0 it. - 0.90"
+    console = Console(record=True, width=120)  # a mission that learns nothing: no table
+    console.print(summary_table(s | {"learning": {}}))
+    shown = console.export_text()
+    assert "learning" not in shown and "min wall distance" in shown
 
 
 def test_default_run_directory_is_under_runs(

@@ -114,7 +114,7 @@ def test_an_action_that_is_no_grid_index_is_refused(mission: Path) -> None:
     env = DofEnv(mission, X, max_sim_time=6.0)
     try:
         env.reset(seed=0)
-        for bad in (21, -1, 1.7, "3"):
+        for bad in (21, -1, 1.7, "3", True):
             with pytest.raises(ValueError, match="the index of a grid action, 0 to 20"):
                 env.step(bad)  # type: ignore[arg-type]
         assert env.step(np.int64(20))[1] is not None  # numpy's ints are indices too
@@ -197,6 +197,11 @@ def test_a_bad_seed_or_time_cap_is_refused_when_made(mission: Path) -> None:
         DofEnv(mission, X, seed=-1)
     with pytest.raises(ValueError, match="max_sim_time -5"):
         DofEnv(mission, X, max_sim_time=-5)
+    env = DofEnv(mission, X)
+    for bad in (-1, 3.0):  # said as the constructor says it, not by gymnasium's bare Error
+        with pytest.raises(ValueError, match=f"seed {bad}: a seed is an integer >= 0"):
+            env.reset(seed=bad)  # type: ignore[arg-type]
+    env.close()
 
 
 def test_the_same_seed_and_actions_give_the_same_episode(mission: Path) -> None:

@@ -278,6 +278,7 @@ def test_draw_run_refuses_a_task_the_run_did_not_run(run_dir: Path, tmp_path: Pa
         draw_run(run, str(tmp_path / "f"), task="learn_xx")
     assert not (tmp_path / "f").exists()
     assert draw_run(run, str(tmp_path / "f"), task="learn_yaw")[0].parent == tmp_path / "f"
+    assert draw_run(str(run_dir), tmp_path / "g", task="learn_yaw")  # the directory will do
 
 
 def test_a_tasks_figures_go_apart_from_the_whole_runs(run_dir: Path, tmp_path: Path) -> None:

@@ -10,6 +10,7 @@ import dataclasses
 import json
 import math
 import os
+import re
 import subprocess
 import sys
 import threading
@@ -245,12 +246,29 @@ def test_numpy_settings_become_plain_values_and_their_checkpoint_loads(tmp_path:
         ({"action_range": [-1, 0, 1]}, "two numbers (low, high), got [-1, 0, 1]"),
         ({"action_range": (-1, "1")}, "action_range must be a list of two numbers (low, high)"),
         ({"torch_threads": 1.5}, "torch_threads must be an integer, got 1.5"),
+        ({"seed": -1}, "seed must be in [0, 2**63), got -1"),
+        ({"seed": 2**70}, f"seed must be in [0, 2**63), got {2**70}"),
     ],
 )
 def test_settings_of_the_wrong_type_are_said(wrong: dict[str, Any], message: str) -> None:
     with pytest.raises(ValueError, match="invalid SONQL settings") as info:
         SONQL.from_settings(**wrong)
     assert message in str(info.value)
+
+
+def test_what_is_no_settings_or_size_is_said() -> None:
+    with pytest.raises(TypeError, match="settings must be SONQLSettings, got dict"):
+        SONQL({"state_dim": 1})  # type: ignore[arg-type]
+    for args, message in [
+        ((2.7, 50, 0.1), "state_dim must be an integer, got 2.7"),  # it was cut to 2
+        ((2, 50.9, 0.1), "capacity must be an integer, got 50.9"),
+        ((2, 50, "0.1"), "density must be a number, got '0.1'"),
+    ]:
+        with pytest.raises(TypeError, match=re.escape(message)):
+            SampleDatabase(*args)  # type: ignore[arg-type]
+    agent = SONQL.from_settings(seed=1)
+    with pytest.raises(ValueError, match=r"state dict without hidden\.0\.weight, "):
+        agent.load_state_dict({})
 
 
 # ---------------------------------------------------------------------------- acting, q

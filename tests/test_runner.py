@@ -117,6 +117,24 @@ def test_run_options_are_checked_and_take_paths_as_strings(
     assert result.run_dir == tmp_path / "b" and (tmp_path / "b" / "summary.json").exists()
 
 
+def test_run_mission_takes_a_path_and_refuses_what_is_no_mission_or_options(
+    write_mission: Any,
+) -> None:
+    """A researcher's first try: ``run_mission("mission.yaml")`` (an AttributeError), and
+    ``RunOptions(realtime="no")``, which paced the run by the wall clock."""
+    path = write_mission()
+    by_path = run_mission(str(path), RunOptions(max_sim_time=2))
+    by_loaded = run_mission(load_mission(path), RunOptions(max_sim_time=2))
+    assert without_wall_times(by_path.summary) == without_wall_times(by_loaded.summary)
+    with pytest.raises(TypeError, match="options must be RunOptions"):
+        run_mission(path, {"seed": 1})  # type: ignore[arg-type]
+    with pytest.raises(TypeError, match="a mission is a LoadedMission or a file's path"):
+        run_mission(42)  # type: ignore[arg-type]
+    for flag in ("realtime", "out_claimed"):
+        with pytest.raises(TypeError, match=f"{flag} must be True or False, got 'no'"):
+            RunOptions(**{flag: "no"})
+
+
 def test_the_mission_seed_is_the_default(write_mission: Any) -> None:
     loaded = load_mission(write_mission(seed=11))
     default = run_mission(loaded)
@@ -149,6 +167,39 @@ def test_a_collision_names_the_boundary_it_met(write_mission: Any, tmp_path: Pat
     assert [e["boundary"] for e in events if e["event"] == "collision"] == ["surface"]
 
 
+def test_the_collision_condition_holds_while_the_hull_touches(
+    write_mission: Any, tmp_path: Path
+) -> None:
+    """A task that starts against the wall, the operator still pushing into it: its
+    default abort held only at a contact's start, so it ran on, pinned, "without" one."""
+    world = {
+        **BASE_MISSION["world"],
+        "teleoperation": [{"at": 0, "duration": 100, "action": {"x": -1.0}}],
+    }
+    path = write_mission(
+        [
+            {
+                "name": "hit_it",
+                "behaviors": ["teleoperation"],
+                "until": [{"collision": True}],
+                "abort": [],
+                "timeout": 60,
+            },
+            {"name": "after", "behaviors": ["teleoperation"], "until": [{"duration": 3}]},
+        ],
+        world=world,
+    )
+    result = run_mission(load_mission(path), RunOptions(out=tmp_path / "run"))
+    s = result.summary
+    assert [(t["name"], t["outcome"], t["reason"]) for t in s["tasks"]] == [
+        ("hit_it", "success", "collision with the tank's wall"),
+        ("after", "aborted", "collision with the tank's wall"),
+    ]
+    assert s["tasks"][1]["steps"] == 1 and s["safety"]["collisions"] == 1  # one contact
+    text = (tmp_path / "run" / "summary.json").read_text(encoding="utf-8")
+    assert "-0.0," not in text and s["safety"]["min_wall_distance_m"] == 0.0
+
+
 def test_collision_aborts_the_mission(write_mission: Any, tmp_path: Path) -> None:
     """Teleoperated backwards into the wall with wall avoidance off: the default abort
     condition (a collision) ends the mission."""
@@ -175,7 +226,7 @@ def test_collision_aborts_the_mission(write_mission: Any, tmp_path: Path) -> Non
     assert s["sim_time_s"] < 60
     events = [json.loads(x) for x in (tmp_path / "run" / "events.jsonl").read_text().splitlines()]
     assert [e["boundary"] for e in events if e["event"] == "collision"] == ["wall"]
-    cols = read_telemetry(tmp_path / "run" / "telemetry.csv")
+    cols = read_telemetry(str(tmp_path / "run" / "telemetry.csv"))  # a string path too
     assert int(cols["collisions"][-1]) == s["safety"]["collisions"]
 
 

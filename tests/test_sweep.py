@@ -13,6 +13,7 @@ from pydantic import BaseModel
 from missionkit.behaviors import Behavior, Observation, registry
 from missionkit.coordination import Response
 from missionkit.mission.errors import Diagnostic, MissionInvalid
+from missionkit.mission.loader import load_mission
 from missionkit.runner import MissionRun
 from missionkit.sweep import (
     brief,
@@ -75,6 +76,7 @@ def test_the_pool_runs_the_mission_loaded_before_any_run(write_mission: Any) -> 
         ([1.5], (), "seed 1.5: a seed is an integer >= 0"),
         ([2, 1, 2], (), "seed 2 given twice"),
         ([1], "seed=3", "each variant is a list of overrides"),
+        (8, (), r"seeds are an iterable of integers \(range\(16\), \[3, 7\]\), got 8"),
     ],
 )
 def test_bad_seeds_and_overrides_are_refused_before_any_run(
@@ -82,6 +84,15 @@ def test_bad_seeds_and_overrides_are_refused_before_any_run(
 ) -> None:
     with pytest.raises((ValueError, TypeError), match=error):
         sweep(write_mission(TASKS), seeds, overrides)
+
+
+def test_a_sweep_is_of_a_file_and_its_report_takes_the_iterator(write_mission: Any) -> None:
+    """``sweep(load_mission(...))`` failed in pathlib; ``report(iter_sweep(...))`` on len."""
+    path = write_mission(TASKS)
+    with pytest.raises(TypeError, match="a sweep runs a mission file: give its path"):
+        sweep(load_mission(path), [0])  # type: ignore[arg-type]
+    rows = dict(report(iter_sweep(str(path), range(2))))
+    assert rows["missions that succeed"] == share(2, 2)
 
 
 def test_a_report_of_runs_of_one_seed_twice_is_refused() -> None:

@@ -20,6 +20,8 @@ import numpy as np
 from numba import njit
 from numpy.typing import ArrayLike, NDArray
 
+from missionkit.mission.base import is_integer, is_real
+
 FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.int64]
 
@@ -100,6 +102,11 @@ class SampleDatabase:
     """
 
     def __init__(self, state_dim: int, capacity: int, density: float) -> None:
+        for name, value in (("state_dim", state_dim), ("capacity", capacity)):
+            if not is_integer(value):  # 2.7 was cut to 2 without a word
+                raise TypeError(f"{name} must be an integer, got {value!r}")
+        if not is_real(density):
+            raise TypeError(f"density must be a number, got {density!r}")
         if state_dim < 1:
             raise ValueError(f"state_dim must be >= 1, got {state_dim}")
         if capacity < 1:

@@ -170,6 +170,8 @@ class SONQLSettings:
             problems.append(f"epsilon must be in [0, 1], got {self.epsilon}")
         if not self.hidden or any(h < 1 for h in self.hidden):
             problems.append(f"hidden must be one or more positive sizes, got {list(self.hidden)}")
+        if not 0 <= self.seed < 2**63:  # torch's generator takes a signed 64-bit seed
+            problems.append(f"seed must be in [0, 2**63), got {self.seed}")
         if self.database_size < 1:
             problems.append(f"database_size must be >= 1, got {self.database_size}")
         if not (math.isfinite(self.density) and self.density >= 0):
@@ -259,6 +261,11 @@ class SONQL:
     """
 
     def __init__(self, settings: SONQLSettings | None = None) -> None:
+        if settings is not None and not isinstance(settings, SONQLSettings):
+            raise TypeError(
+                f"settings must be SONQLSettings, got {type(settings).__name__} (for a "
+                "mapping of them: SONQL.from_settings(**d) or SONQLSettings.from_dict(d))"
+            )
         self.settings = settings if settings is not None else SONQLSettings()
         st = self.settings
         if st.torch_threads is not None and torch.get_num_threads() != st.torch_threads:
@@ -399,7 +406,9 @@ class SONQL:
         """Add the sample ``(s_t, a_t, r_{t+1}, s_{t+1})``; ``a`` is the executed action.
 
         Returns how many stored samples it replaced. Non-finite or misshapen input raises
-        ValueError and changes nothing.
+        ValueError and changes nothing. An action outside ``action_range`` is taken as it
+        is: the executed action may be another behavior's, and the network reads actions
+        as numbers, not as grid indices.
         """
         row = self.database.make_row(s, a, r, s_next)
         with self._lock:
@@ -573,6 +582,9 @@ class SONQL:
     def load_state_dict(self, state: Mapping[str, torch.Tensor]) -> None:
         """Set both weight copies from :meth:`state_dict` output (shapes must match)."""
         flat = np.empty_like(self._train)
+        names = [f"{n}.{part}" for n in self._layout.names for part in ("weight", "bias")]
+        if missing := [k for k in names if k not in state]:
+            raise ValueError(f"state dict without {', '.join(missing)} (it has: {list(state)})")
         for name, (w, b) in zip(self._layout.names, self._layout.views(flat), strict=True):
             for key, dst in ((f"{name}.weight", w), (f"{name}.bias", b)):
                 src = torch.as_tensor(state[key], dtype=torch.float64).numpy()

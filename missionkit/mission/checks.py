@@ -24,6 +24,7 @@ from missionkit.mission.models import (
     BoxTank,
     CircleMotion,
     CircleRegion,
+    CollisionCond,
     ConvergedCond,
     CylinderTank,
     DoneCond,
@@ -50,6 +51,7 @@ from missionkit.mission.models import (
     TeleoperationBehavior,
     TeleopEvent,
     TransitBehavior,
+    WallDistanceCond,
     WaypointMotion,
 )
 from missionkit.mission.profile import CAMERA_VARIABLES, VehicleProfile, camera_eye
@@ -265,6 +267,26 @@ class _Checker:
         message = f"world.hold_depth keeps the vehicle at {_g(hold)} m whatever z says: "
         (self.add if error else self.warn)(path, message + consequence)
 
+    def held_vertical(self, spec: RepulsionBehavior, path: Path) -> None:
+        """A vertical repulsion under ``world.hold_depth``: its push does nothing, and if
+        the held depth is within its reach of the surface or the floor, its activation
+        still takes its share of every behavior below it, all over the tank."""
+        hold = self.m.world.hold_depth
+        if hold is None:
+            return
+        clearance = min(hold, self.m.world.tank.depth - hold) - self.hull
+        a = (spec.influence_distance - clearance) / (spec.influence_distance - spec.safety_distance)
+        if clearance >= spec.influence_distance or a <= 0:
+            self.heave(path, "its push off the surface and the floor does nothing")
+            return
+        self.heave(
+            path,
+            f"its push off the surface and the floor does nothing, and at that depth, "
+            f"{_g(round(clearance, 3))} m from the nearer of them, within influence_distance "
+            f"{_g(spec.influence_distance)}, its activation stays at {min(a, 1.0):.2f}: "
+            "the behaviors below it are held back by that much all over the tank",
+        )
+
     def variable(self, name: str, path: Path) -> None:
         if name in self.variables:
             return
@@ -283,6 +305,42 @@ class _Checker:
 
     # ----------------------------------------------------------------- behaviors
 
+    def recovery_unused(self, spec: RecoveryBehavior, path: Path) -> None:
+        """A recovery's settings that another of its settings makes do nothing."""
+        given = spec.model_fields_set
+        unused = [
+            (
+                "activation",
+                spec.complement_of is not None,
+                f"with complement_of, its activation is 1 minus that of '{spec.complement_of}'",
+            ),
+            ("back_off_time", spec.back_off == 0, "back_off is 0: it never backs off"),
+            ("heave_period", spec.heave_amplitude == 0, "heave_amplitude is 0: no vertical sweep"),
+        ]
+        for field, holds, because in unused:
+            if holds and field in given:
+                self.warn((*path, field), f"does nothing: {because}")
+
+    def complement_cycle(self, name: str, at: Path) -> None:
+        """Recoveries that are each other's complement (a -> b -> a): none has an activation
+        of its own to take the complement of. Said once, at the first declared of them."""
+        chain = [name]
+        spec = self.m.behaviors[name]
+        while isinstance(spec, RecoveryBehavior) and spec.complement_of in self.m.behaviors:
+            nxt = spec.complement_of
+            if nxt in chain:
+                cycle = chain[chain.index(nxt) :]
+                if nxt == name and name == min(cycle, key=list(self.m.behaviors).index):
+                    shown = " -> ".join([*cycle, nxt])
+                    self.add(
+                        at,
+                        f"the complements go round in a cycle, {shown}: one of them "
+                        "needs an activation of its own",
+                    )
+                return
+            chain.append(nxt)
+            spec = self.m.behaviors[nxt]
+
     def behavior(self, name: str, spec: BaseModel) -> None:
         path: Path = ("behaviors", name)
         activation = getattr(spec, "activation", None)
@@ -293,12 +351,14 @@ class _Checker:
             and own_activation
         ):
             self.camera(activation.when, (*path, "activation", "when"))
+        if isinstance(spec, RecoveryBehavior):
+            self.recovery_unused(spec, path)
         if isinstance(spec, RecoveryBehavior) and spec.complement_of is not None:
             at = (*path, "complement_of")
             if spec.complement_of == name:
                 self.add(at, "a behavior cannot be its own complement")
-            else:
-                self.declared(spec.complement_of, at)
+            elif self.declared(spec.complement_of, at):
+                self.complement_cycle(name, at)
         if isinstance(spec, _STEERS_BY_POSITION) and not self.has_positioning:
             self.add(
                 (*path, "type"),
@@ -313,6 +373,7 @@ class _Checker:
         if isinstance(spec, RepulsionBehavior):
             if spec.vertical:
                 self.controlled("z", (*path, "vertical"))
+                self.held_vertical(spec, (*path, "vertical"))
             if spec.safety_distance >= spec.influence_distance:
                 self.add(
                     (*path, "safety_distance"),
@@ -399,14 +460,17 @@ class _Checker:
                 f"must lie within [-1, 1]: actions are normalized (got {_vec(spec.action.range)})",
             )
         below = spec.sonql.adapt_below
-        if below is not None:
+        given = "adapt_below" in spec.sonql.model_fields_set
+        ref = f"{path[1]}.{path[-1]}"  # ("behaviors", name, "dofs", dof)
+        if below is not None and (given or any(ref in t.adapt for t in self.m.tasks)):
             worst, best = min(_rewards(spec.reward)), max(_rewards(spec.reward))
             if below > best or below <= worst:
                 never = "sweeps at every step" if below > best else "never sweeps"
                 self.warn(
                     (*path, "sonql", "adapt_below"),
-                    f"{_g(below)} is outside the DOF's rewards ({_g(worst)} to {_g(best)}): "
-                    f"adapting, it {never}" + (" (as null does)" if below > best else ""),
+                    f"{_g(below)}{'' if given else ' (the default)'} is outside the DOF's "
+                    f"rewards ({_g(worst)} to {_g(best)}): adapting, it {never}"
+                    + (" (as null does)" if below > best else ""),
                 )
         regions = spec.reward.regions
         for r, region in enumerate(regions):
@@ -560,6 +624,25 @@ class _Checker:
         elif isinstance(cond, AllCond):
             for k, part in enumerate(cond.all):
                 self.condition((*at, "all", k), task, part, listed_in)
+        elif isinstance(cond, WallDistanceCond):
+            most = self.half_width() - self.hull
+            if cond.wall_distance_below > most:
+                self.warn(
+                    (*at, "wall_distance_below"),
+                    f"holds at every step: the hull is never {_g(cond.wall_distance_below)} m "
+                    f"from the wall (at most {_g(round(most, 3))} m, at the tank's center)",
+                )
+        elif (
+            isinstance(cond, CollisionCond)
+            and at[-2] == "until"
+            and any(isinstance(c, CollisionCond) for c in task.abort)
+        ):
+            self.warn(
+                (*at, "collision"),
+                "the task's abort conditions hold at the same step (a collision, "
+                f"{'its default' if 'abort' not in task.model_fields_set else 'in abort'})"
+                " and come first: it aborts, never succeeds on it (give it 'abort: []')",
+            )
 
     def acting(self, task: Task, ref: str, at: Path, listed_in: dict[str, str], what: str) -> bool:
         """Whether ``ref`` names a sonql DOF that acts in ``task``, so that its rewards there
@@ -828,6 +911,19 @@ class _Checker:
     def current(self) -> None:
         """A current whose drag on the vehicle holding still is more than its thrusters can
         cancel at any heading: it is carried away."""
+        down = self.m.world.current[2]
+        if down != 0.0 and (held := self.p.heave_margin(down)) < 1.0:
+            where = "floor" if down > 0 else "surface"
+            how = (
+                "heave is not controlled"
+                if "z" not in self.p.dofs
+                else f"the heave thrust cancels at most {held:.0%} of its drag and the net buoyancy"
+            )
+            self.warn(
+                ("world", "current"),
+                f"a vertical current of {_g(abs(down))} m/s carries the vehicle to the "
+                f"{where}: {how}",
+            )
         speed = math.hypot(*self.m.world.current[:2])
         if speed == 0.0:
             return

@@ -140,7 +140,10 @@ class World(StrictModel):
         None, description="Depth (m) the low-level depth controller holds; None: heave is free."
     )
     teleoperation: list[TeleopCommand] = Field(
-        [], description="Scripted operator commands at absolute sim times."
+        [],
+        description="Scripted operator commands at absolute sim times (while a task's own "
+        "command acts, these wait; a task that runs no teleoperation behavior never sees "
+        "them).",
     )
 
 
@@ -148,7 +151,7 @@ class World(StrictModel):
 
 
 class Activation(StrictModel):
-    """When a behavior wants control: 1 while its condition holds, else 0 (or a constant)."""
+    """When a behavior wants control: 1 while its condition holds, else 0."""
 
     when: Literal["always", "target_seen", "target_lost"] = "target_seen"
 
@@ -347,7 +350,8 @@ class TransitBehavior(BehaviorBase):
 
 
 class HoverBehavior(BehaviorBase):
-    """Hold a position (the start position if none is given)."""
+    """Hold a position: ``position``, or where the vehicle is as each task that runs it
+    starts if none is given."""
 
     type: Literal["hover"]
     position: Vec3 | None = None
@@ -475,7 +479,8 @@ class TargetLostCond(StrictModel):
 
 
 class CollisionCond(StrictModel):
-    """Holds once the vehicle has touched the tank (wall, floor or surface)."""
+    """Holds at a step in which the hull touches the tank (wall, floor or surface): a new
+    contact or one that goes on, so a task that starts against the wall ends at once."""
 
     collision: Literal[True]
 
@@ -687,7 +692,10 @@ class Task(StrictModel):
         ),
     )
     idle: list[DofRef] = Field(
-        [], description="sonql DOFs that output no action in this task (not yet learned)."
+        [],
+        description="sonql DOFs that output 0 in this task (not yet learned): a zero "
+        "action, which holds the DOF still while the behavior is active, as a behavior's "
+        "response is a whole action vector and the HHCN lets none below it move that DOF.",
     )
     events: list[Event] = Field([], description="Scripted events, times relative to task start.")
     until: list[Condition] = Field([], description="The task succeeds when any of these holds.")

@@ -227,6 +227,17 @@ class VehicleProfile(StrictModel):
         with np.errstate(divide="ignore", over="ignore"):  # a current too weak to tell: inf
             return float(1.0 / best)
 
+    def heave_margin(self, current_z: float) -> float:
+        """How many times over the heave thrust can hold the vehicle still against a
+        vertical current of ``current_z`` m/s (positive down) and its net buoyancy (inf:
+        nothing to hold against; 0: heave not controlled, or no thrust for it)."""
+        lin = self.physics.linear_damping.get("z", 0.0)
+        quad = self.physics.quadratic_damping.get("z", 0.0)
+        drag = (lin + quad * abs(current_z)) * current_z  # on the still hull, downward
+        need = abs(drag - (self.physics.buoyancy - self.physics.weight))
+        limit = self.force_limits()["z"] if "z" in self.dofs else 0.0
+        return math.inf if need == 0.0 else limit / need
+
     def problems(self) -> list[Problem]:
         """Cross-field checks, each at its own path (run by the loader)."""
         out: list[Problem] = []

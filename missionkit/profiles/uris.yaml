@@ -52,7 +52,7 @@ sensors:
     range_ref: 0.5
     range_scale: 1.25
     pixel_noise: 0.01       # [assumed] std of f_x/f_y/f_z: segmentation centroid jitter of ~1% of the image
-    dropout: 0.0            # [assumed] no missed frames by default (a mission may add some)
+    dropout: 0.0            # [assumed] no missed frames by default (a profile of one's own may set some)
     offset: [0.18, 0.0, 0.0]  # [assumed] camera at the front of the hull
   positioning:
     # [paper] vision-based positioning from the coded pattern on the tank floor, giving
