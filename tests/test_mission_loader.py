@@ -891,3 +891,11 @@ def test_any_override_gives_a_mission_or_diagnostics(path: str, value: str) -> N
         load_mission(MISSIONS / "uris_wall.yaml", [f"{path}={value}"])
     except MissionInvalid as e:
         assert e.diagnostics
+
+
+def test_a_vertical_repulsion_without_a_ramp_under_a_depth_hold_is_one_error() -> None:
+    """Its activation's ramp (safety to influence distance) is empty: the hold's warning,
+    which reads the ramp, divided by zero."""
+    path = ROOT / "tests" / "warnings" / "vertical_held.yaml"
+    got = problems(path, "behaviors.wall.safety_distance=0.55")
+    assert [(d.path, d.severity) for d in got] == [("behaviors.wall.safety_distance", "error")]

@@ -272,7 +272,7 @@ class _Checker:
         the held depth is within its reach of the surface or the floor, its activation
         still takes its share of every behavior below it, all over the tank."""
         hold = self.m.world.hold_depth
-        if hold is None:
+        if hold is None or spec.safety_distance >= spec.influence_distance:  # said apart
             return
         clearance = min(hold, self.m.world.tank.depth - hold) - self.hull
         a = (spec.influence_distance - clearance) / (spec.influence_distance - spec.safety_distance)
