@@ -266,12 +266,16 @@ def _expand_dirs(files: list[str]) -> list[str]:
     return out
 
 
-def mission_schema(profile: bool = False) -> dict[str, Any]:
-    """The JSON Schema (draft 2020-12) of a mission file, or of a vehicle profile file."""
-    from missionkit.mission.models import Mission
+def mission_schema(
+    profile: bool = False, plugins: Mapping[str, type[BaseModel]] | None = None
+) -> dict[str, Any]:
+    """The JSON Schema (draft 2020-12) of a mission file, or of a vehicle profile file;
+    ``plugins`` (type -> spec) adds behavior types to the mission's (the shipped
+    ``schemas/`` hold the built-in ones only)."""
+    from missionkit.mission.loader import mission_model
     from missionkit.mission.profile import VehicleProfile
 
-    model: type[BaseModel] = VehicleProfile if profile else Mission
+    model: type[BaseModel] = VehicleProfile if profile else mission_model(plugins or {})
     kind = "profile" if profile else "mission"
     return {
         "$schema": "https://json-schema.org/draft/2020-12/schema",
@@ -281,9 +285,9 @@ def mission_schema(profile: bool = False) -> dict[str, Any]:
     }
 
 
-def schema_text(profile: bool = False) -> str:
+def schema_text(profile: bool = False, plugins: Mapping[str, type[BaseModel]] | None = None) -> str:
     """:func:`mission_schema` as the text ``schemas/{mission,profile}.schema.json`` holds."""
-    return json.dumps(mission_schema(profile), indent=2, ensure_ascii=False) + "\n"
+    return json.dumps(mission_schema(profile, plugins), indent=2, ensure_ascii=False) + "\n"
 
 
 @app.command()
@@ -295,10 +299,11 @@ def schema(
         bool, typer.Option("--profile", help="The schema of a vehicle profile file instead.")
     ] = False,
 ) -> None:
-    """Print the JSON Schema of a mission file (for editors and other tools)."""
+    """Print the JSON Schema of a mission file (for editors and other tools), with the
+    behavior types of installed plug-ins."""
     from missionkit.atomic import write_atomic
 
-    text = schema_text(profile)
+    text = schema_text(profile, None if profile else _plugin_specs())
     if out_file is None:
         print_plain(text.removesuffix("\n"))
         return
@@ -477,6 +482,14 @@ def run(
             if mission_run.final_summary is not None and not quiet:  # shown, if not saved
                 _print_summary(mission_run.final_summary, target)
             print_plain(f"{target}: writing the run's files failed: {_why(e)}", err)
+            raise typer.Exit(EXIT_CODES["failure"]) from None
+        except Exception as e:  # a bug (a behavior plug-in's, or missionkit's): say all of it
+            import traceback
+
+            if mission_run.final_summary is not None and not quiet:
+                _print_summary(mission_run.final_summary, target)
+            print_plain("".join(traceback.format_exception(e)).rstrip(), err)
+            print_plain(f"missionkit: the run crashed: {mission_run.error}", err)
             raise typer.Exit(EXIT_CODES["failure"]) from None
         if not quiet:
             _print_summary(result.summary, target)

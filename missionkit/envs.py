@@ -119,6 +119,7 @@ class _Seat:
         self.iterations = 0
         self.diverged = False
         self.divergence_reason = ""
+        self.converged_at: int | None = None
         self.background_error: BaseException | None = None
         self._to_env = to_env
         self._actions: queue.Queue[float | None] = queue.Queue(maxsize=1)

@@ -31,12 +31,18 @@ from missionkit.deliberative import (
     TaskEnd,
     active_command,
 )
+from missionkit.learning.learner import Learner
 from missionkit.mission.base import check_seed, is_real
 from missionkit.mission.loader import LoadedMission, load_mission
 from missionkit.mission.models import (
     CONVERGENCE_THRESHOLD,
     CONVERGENCE_WINDOW,
+    AllCond,
+    Condition,
+    ConvergedCond,
+    Mission,
     RestartFrom,
+    Task,
     task_measure,
 )
 from missionkit.sim.control import LowLevelControl
@@ -203,11 +209,18 @@ class MissionRun:
         self.n_control = max(1, round(self.period / p.control_period))
         self.learned = self.layer.learned_dofs()  # ["behavior.dof", ...]
         self.records = {ref: _DofRecord() for ref in self.learned}
+        #: DOFs whose checkpoint says they had converged, each with the learner loaded (a
+        #: relearn replaces it, and with it what the checkpoint said)
+        self.came_converged: dict[str, Learner] = {}
         if options.weights is not None:
             try:
-                self.layer.load_weights(Path(options.weights))
+                checkpoints = self.layer.load_weights(Path(options.weights))
             except (OSError, ValueError) as e:
                 raise WeightsError(str(e)) from e
+            for ref in checkpoints:
+                learner = self.layer.unit(ref).learner
+                if learner.converged_at is not None:
+                    self.came_converged[ref] = learner
         # Run state.
         self.t = 0.0
         self.steps = 0
@@ -563,7 +576,8 @@ class MissionRun:
         except BaseException as e:  # a crashed run must not leave a "success" summary
             outcome = "interrupted" if isinstance(e, KeyboardInterrupt) else "failure"
             if not isinstance(e, KeyboardInterrupt):
-                self.error = f"{type(e).__name__}: {e}"
+                notes = "".join(f" ({n})" for n in getattr(e, "__notes__", ()))
+                self.error = f"{type(e).__name__}: {e}{notes}"
             self._end_open_task(e)
             raise
         finally:
@@ -594,7 +608,12 @@ class MissionRun:
                 again = f"restart {self.restarts} " if self.restarts else ""
                 self._relearn(spec.learn, f"{again}attempt {attempt}", attempt=attempt)
             task = self._start_task(index, attempt)
-            end = task.accepted(self._run_task(task, on_step))
+            skipped = self._skipped(task.task)
+            end = (
+                TaskEnd("success", skipped)
+                if skipped
+                else task.accepted(self._run_task(task, on_step))
+            )
             self._end_task(task, end)
             retry = task.retry(end)
             back = None if retry else self._restart(index, end)
@@ -661,14 +680,45 @@ class MissionRun:
                 return end
 
     def _learning_events(self, task: ActiveTask) -> None:
-        """The first time each learning DOF converges (in any task), as an event."""
+        """The first time each learning DOF converges (in any task), as an event; its
+        learner keeps the iteration, for a run from its checkpoint (:meth:`_skipped`)."""
         for ref in self.learned:
             rec = self.records[ref]
             if task.modes.get(ref) != "learning" or rec.converged_at is not None:
                 continue
             if rec.learning.reached(CONVERGENCE_THRESHOLD):
                 rec.converged_at = rec.iterations
+                learner = self.layer.unit(ref).learner
+                learner.converged_at = learner.iterations
                 self._event("converged", dof=ref, iterations=rec.iterations)
+
+    def _skipped(self, task: Task) -> str | None:
+        """Why a learning task is not run, or None: an end condition of it is the
+        convergence of DOFs whose ``--weights`` checkpoint says they had converged (and no
+        bar of its ``expect`` waits to be measured). Their learning has been done."""
+        if not task.learn or task.expect is not None or not self.came_converged:
+            return None
+
+        def met(cond: Condition) -> list[str] | None:
+            if isinstance(cond, ConvergedCond):
+                ref = cond.spec.dof
+                came = self.came_converged.get(ref)
+                return [ref] if came is not None and came is self.layer.unit(ref).learner else None
+            if isinstance(cond, AllCond):
+                parts = [met(c) for c in cond.all]
+                return (
+                    None if any(p is None for p in parts) else [r for p in parts for r in p or []]
+                )
+            return None
+
+        for cond in task.until:
+            refs = met(cond)
+            if refs:
+                said = ", ".join(
+                    f"{r} (at iteration {self.came_converged[r].converged_at})" for r in refs
+                )
+                return f"skipped: {said} came converged from --weights"
+        return None
 
     def _learner_errors(self) -> None:
         """A learning thread that crashed, once, as an event and in the summary: the DOF
@@ -721,14 +771,7 @@ class MissionRun:
             "behavior_period_s": self.period,
             "weights": None if self.options.weights is None else str(self.options.weights),
             "tasks": self.task_results,
-            # every bar the mission's tasks expect, as a sweep names them: it counts them
-            # over the runs that reach each task, and holds a mission that declares none to
-            # 0.7 in its focus task
-            "expects": [
-                task_measure(measure, t.name)
-                for t in self.mission.tasks
-                for measure, _, _ in (t.expect.bars() if t.expect else ())
-            ],
+            "expects": _expects(self.mission),
             "restarts": self.restarts,
             **({"error": self.error} if self.error is not None else {}),
             "learning": learning,
@@ -737,6 +780,40 @@ class MissionRun:
                 "collisions": self.collisions,
             },
         }
+
+
+def _expects(mission: Mission) -> list[str]:
+    """Every bar the mission's tasks expect, as a sweep names them: it counts them over the
+    runs that reach each task, and holds a mission that declares none to 0.7 in its focus
+    task."""
+    return [
+        task_measure(measure, t.name)
+        for t in mission.tasks
+        for measure, _, _ in (t.expect.bars() if t.expect else ())
+    ]
+
+
+def unmade_summary(loaded: LoadedMission, seed: int, error: BaseException) -> dict[str, Any]:
+    """The summary of a run that could not even be made (a behavior plug-in whose
+    constructor raises, say): a failure with its error and nothing run, so that a sweep
+    counts it and goes on."""
+    return {
+        "mission": loaded.mission.name,
+        "seed": seed,
+        "outcome": "failure",
+        "sim_time_s": 0.0,
+        "wall_time_s": 0.0,
+        "real_time_factor": None,
+        "steps": 0,
+        "behavior_period_s": float(loaded.profile.behavior_period),
+        "weights": None,
+        "tasks": [],
+        "expects": _expects(loaded.mission),
+        "restarts": 0,
+        "error": f"the run could not be made: {type(error).__name__}: {error}",
+        "learning": {},
+        "safety": {"min_wall_distance_m": None, "collisions": 0},
+    }
 
 
 def load(path: str | Path, overrides: Sequence[str] = ()) -> LoadedMission:

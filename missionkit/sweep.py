@@ -125,17 +125,20 @@ def _summary(
     """The run's summary; a run that crashed (a bug) is a run that did not succeed, with
     its error, so that one seed does not lose the sweep the others. ``made`` is given the
     run before it starts (a pool worker's SIGTERM handler stops it)."""
-    from missionkit.runner import MissionRun, RunOptions
+    from missionkit.runner import MissionRun, RunOptions, unmade_summary
 
     out = None if runs_dir is None else run_dir(runs_dir, seed)
-    run = MissionRun(loaded, RunOptions(seed=seed, out=out))
+    try:
+        run = MissionRun(loaded, RunOptions(seed=seed, out=out))
+    except Exception as e:  # a behavior's constructor (a plug-in's bug) on this seed
+        return unmade_summary(loaded, seed, e)
     if made is not None:
         made(run)
     try:
         return run.run().summary
     except Exception as e:
         summary = run.summary("failure")
-        summary["error"] = f"{type(e).__name__}: {e}"
+        summary["error"] = run.error or f"{type(e).__name__}: {e}"  # the run's names a behavior
         return summary
 
 
@@ -815,8 +818,9 @@ def failed(runs: Sequence[dict[str, Any]]) -> list[str]:
                 for (t, o), v in _not_succeeded(r).items()
             ]
             said = "error" not in r or any(r["error"] in (w or "") for w in why.values())
-            error = "" if said else f"; {r['error']}"
-            lines.append(f"seed {r['seed']}: {r['outcome']} ({', '.join(bad)}{error})")
+            parts = [", ".join(bad)] if bad else []
+            parts += [] if said else [r["error"]]
+            lines.append(f"seed {r['seed']}: {r['outcome']} ({'; '.join(parts)})")
     return lines
 
 

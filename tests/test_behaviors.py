@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 import torch
 import yaml
-from pydantic import BaseModel
+from pydantic import BaseModel, ValidationError
 
 from missionkit.behaviors import BehaviorLayer, Observation, registry
 from missionkit.behaviors.base import Behavior, derive_seed, wrap_angle
@@ -681,10 +681,14 @@ def test_builtin_types_match_the_models() -> None:
 
 def test_entry_point_plugin(fake_plugins: list[importlib.metadata.EntryPoint]) -> None:
     fake_plugins.append(ep("sweep", "mk_fake_plugin:Sweep"))
-    assert registry.plugin_specs(refresh=True) == {"sweep": SweepSpec}
-    assert registry.behavior_class("sweep") is Sweep
-    layer = BehaviorLayer({"scan": SweepSpec(type="sweep", amplitude=0.3)}, URIS)
+    (closed,) = registry.plugin_specs(refresh=True).values()
+    assert issubclass(closed, SweepSpec) and registry.behavior_class("sweep") is Sweep
+    layer = BehaviorLayer({"scan": closed(type="sweep", amplitude=0.3)}, URIS)
     vec(layer.step(obs())["scan"], [0.0, 0.0, 0.3], a=1.0)
+    # SweepSpec is a plain BaseModel, which drops unknown keys: the loader's refuses them
+    with pytest.raises(ValidationError, match="amplitud\n  Extra inputs are not permitted"):
+        closed(type="sweep", amplitud=0.3)
+    assert registry.plugin_specs() == {"sweep": closed}  # one subclass, not one each call
 
 
 def test_broken_plugin_names_its_entry_point(
@@ -704,7 +708,7 @@ def test_broken_plugin_names_its_entry_point(
     assert "'ghost = mk_no_such_module:Ghost'" in msg and "ModuleNotFoundError" in msg
     assert "'spec = mk_fake_plugin:NotABehavior'" in msg and "not a subclass" in msg
     assert "declares type 'sweep', not 'wrongname'" in msg
-    assert registry.plugin_specs(strict=False) == {"sweep": SweepSpec}
+    assert registry.plugin_specs(strict=False) == {"sweep": registry._closed(SweepSpec)}
     assert len(registry.plugin_errors()) == 3
     assert registry.behavior_class("sweep") is Sweep  # the good one still works
     with pytest.raises(ValueError, match=r"broken plug-ins:\n.*'ghost = mk_no_such_module"):
@@ -730,7 +734,7 @@ def test_a_plugin_cannot_take_a_built_in_or_anothers_type(
             ep("sweep", "mk_fake_plugin:Sweep"),
         ]
     )
-    assert registry.plugin_specs(strict=False) == {"sweep": SweepSpec}  # the first sweep
+    assert registry.plugin_specs(strict=False) == {"sweep": registry._closed(SweepSpec)}
     errors = registry.plugin_errors()
     assert len(errors) == 2
     assert "'stroll = mk_fake_plugin:Stroll'" in errors[0]
@@ -753,7 +757,7 @@ def test_register(fake_plugins: list[importlib.metadata.EntryPoint]) -> None:
     registry.register("other", Other)
     try:
         assert registry.behavior_class("other") is Other
-        assert registry.plugin_specs(refresh=True) == {"other": OtherSpec}
+        assert registry.plugin_specs(refresh=True) == {"other": registry._closed(OtherSpec)}
     finally:
         registry.unregister("other")
 
@@ -791,3 +795,28 @@ def test_background_learning_sweeps_as_the_mode_does(
         u.stop_background()
     assert not u.learner.background_running
     assert (u.learner.sweeps > before) is threaded
+
+
+def test_the_schema_has_the_installed_plugins_types(
+    fake_plugins: list[importlib.metadata.EntryPoint],
+) -> None:
+    """Editors checked a plug-in's mission against the built-in types only, and flagged it."""
+    import json
+
+    from typer.testing import CliRunner
+
+    from missionkit.cli import app
+
+    fake_plugins.append(ep("sweep", "mk_fake_plugin:Sweep"))
+    registry.plugin_specs(refresh=True)
+    result = CliRunner().invoke(app, ["schema"])
+    assert result.exit_code == 0, result.output
+    schema = json.loads(result.stdout)
+    kinds = {
+        d["properties"]["type"].get("const")
+        for d in schema["$defs"].values()
+        if "type" in d.get("properties", {})
+    }
+    assert "sweep" in kinds and "stroll" in kinds
+    profile = json.loads(CliRunner().invoke(app, ["schema", "--profile"]).stdout)
+    assert "sweep" not in json.dumps(profile)

@@ -18,6 +18,7 @@ from typing import Any
 
 import numpy as np
 import pytest
+import torch
 import yaml
 from conftest import BASE_MISSION
 from typer.testing import CliRunner
@@ -1029,9 +1030,26 @@ def test_weights_of_a_converged_run_skip_its_learning(write_mission: Any, tmp_pa
     assert code == 0, output
     s2 = summary(second)
     assert s1["weights"] is None and s2["weights"] == str(first)
-    assert s2["tasks"][0]["outcome"] == "success"
-    assert s2["steps"] < s1["steps"]
-    assert s2["steps"] <= 60
+    converged_at = torch.load(first / "weights" / "target_following.yaw.pt")["counters"]
+    at = converged_at["converged_at"]
+    assert (
+        isinstance(at, int) and at <= s1["learning"]["target_following.yaw"]["learning_iterations"]
+    )
+    (task,) = s2["tasks"]
+    assert (task["outcome"], task["steps"], task["duration_s"]) == ("success", 0, 0.0)
+    assert task["reason"] == (
+        f"skipped: target_following.yaw (at iteration {at}) came converged from --weights"
+    )
+    assert s2["steps"] == 0 and s2["learning"]["target_following.yaw"]["learning_iterations"] == 0
+    # a run from that run's weights skips it too: what the checkpoint says is kept
+    third = tmp_path / "third"
+    assert invoke("run", path, "--out", third, "--weights", second, "--quiet")[0] == 0
+    assert summary(third)["tasks"][0]["reason"] == task["reason"]
+    # a task that must also run a while is run, and the DOF's learning goes on from its weights
+    longer = ["--set", "tasks.0.until=[{all: [{converged: target_following.yaw}, {duration: 3}]}]"]
+    fourth = tmp_path / "fourth"
+    assert invoke("run", path, *longer, "--out", fourth, "--weights", first, "--quiet")[0] == 0
+    assert summary(fourth)["tasks"][0]["steps"] >= 10
 
 
 def test_run_shows_the_missions_warnings_unless_quiet_or_trained(
@@ -1142,3 +1160,33 @@ def test_numbers_show_no_negative_zero() -> None:
     assert fixed(0.25, ".2f") == "0.25"
     assert fixed(-1234.0, ",.0f") == "-1,234" and fixed(-0.4, ",.0f") == "0"
     assert fixed(-1000.0, ",.0f") == "-1,000"
+
+
+def test_a_behavior_that_crashes_is_named_and_the_run_summarized(
+    write_mission: Any, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """A plug-in whose step raised gave ~90 lines of rich traceback, no summary, and an
+    error that named no behavior: the summary comes first, then the traceback (a bug's
+    author needs it), then which behavior it was."""
+    from missionkit.behaviors.preprogrammed import Repulsion
+
+    real = Repulsion.step
+
+    def broken(self: Repulsion, obs: Any) -> Any:
+        if obs.t >= 1.5:
+            raise ZeroDivisionError("the plug-in's bug")
+        return real(self, obs)
+
+    monkeypatch.setattr(Repulsion, "step", broken)
+    out = tmp_path / "run"
+    result = cli.invoke(app, ["run", str(write_mission()), "--out", str(out)])
+    assert result.exit_code == 1, result.output
+    said = (
+        "ZeroDivisionError: the plug-in's bug (in the step of behavior 'wall_avoidance' (type "
+        "repulsion))"
+    )
+    assert result.stderr.splitlines()[-1] == f"missionkit: the run crashed: {said}"
+    assert "Traceback (most recent call last)" in result.stderr  # plain, not rich's boxes
+    assert "tasks" in result.stdout and str(out) in result.stdout  # the summary, and where
+    s = summary(out)
+    assert s["error"] == said and s["outcome"] == "failure"

@@ -135,6 +135,30 @@ def test_run_mission_takes_a_path_and_refuses_what_is_no_mission_or_options(
             RunOptions(**{flag: "no"})
 
 
+def test_a_relearned_dof_no_longer_counts_as_converged_from_its_weights(
+    write_mission: Any, tmp_path: Path
+) -> None:
+    """Once a retry or a restart relearns a DOF, what its checkpoint said is another
+    learner's: its learning task runs."""
+    tasks = [
+        {
+            "name": "learn_yaw",
+            "learn": ["target_following.yaw"],
+            "idle": ["target_following.x"],
+            "until": [{"converged": "target_following.yaw"}],
+            "timeout": 100,
+        }
+    ]
+    loaded = load_mission(write_mission(tasks))
+    first = run_mission(loaded, RunOptions(seed=7, out=tmp_path / "first"))
+    assert first.summary["learning"]["target_following.yaw"]["iterations_to_converge"]
+    run = MissionRun(loaded, RunOptions(seed=7, weights=tmp_path / "first"))
+    spec = loaded.mission.tasks[0]
+    assert run._skipped(spec) is not None
+    run._relearn(["target_following.yaw"], "test")
+    assert run._skipped(spec) is None
+
+
 def test_the_mission_seed_is_the_default(write_mission: Any) -> None:
     loaded = load_mission(write_mission(seed=11))
     default = run_mission(loaded)

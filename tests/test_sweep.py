@@ -298,6 +298,30 @@ def test_a_run_that_crashes_is_a_failed_run_of_the_sweep(
     assert dict(report(runs))["missions that succeed"] == share(2, 3)
 
 
+def test_a_run_that_cannot_be_made_is_a_failed_run_of_the_sweep(
+    write_mission: Any, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """A behavior plug-in whose constructor raises lost the whole sweep (and its report)."""
+    real = MissionRun.__init__
+
+    def broken(self: MissionRun, loaded: Any, options: Any) -> None:
+        if options.seed == 1:
+            raise RuntimeError("the plug-in's constructor broke")
+        real(self, loaded, options)
+
+    monkeypatch.setattr(MissionRun, "__init__", broken)
+    runs = sweep(str(write_mission(TASKS)), [0, 1, 2])
+    assert [r["outcome"] for r in runs] == ["success", "failure", "success"]
+    assert runs[1]["error"] == (
+        "the run could not be made: RuntimeError: the plug-in's constructor broke"
+    )
+    assert failed(runs) == [
+        "seed 1: failure (the run could not be made: RuntimeError: the plug-in's constructor broke)"
+    ]
+    rows = dict(report(runs))
+    assert rows["missions that succeed"] == share(2, 3)
+
+
 @pytest.mark.parametrize(
     ("a", "b", "expected"),
     [  # Newcombe (1998), Statistics in Medicine 17: 873-890, Table II, method 10

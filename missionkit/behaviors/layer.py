@@ -260,7 +260,11 @@ class BehaviorLayer:
                 self.set_active(key)
         self._responses.clear()
         for b in self._run:
-            self._responses[b.name] = b.step(obs)
+            try:
+                self._responses[b.name] = b.step(obs)
+            except Exception as e:  # a plug-in's bug, say: which behavior it was
+                e.add_note(f"in the step of behavior '{b.name}' (type {b.type})")
+                raise
         return self._view
 
     def feedback(self, executed: FloatArray) -> None:

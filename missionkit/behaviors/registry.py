@@ -14,11 +14,12 @@ the entry point.
 
 from __future__ import annotations
 
+import functools
 import importlib.metadata
 import typing
 from typing import Any
 
-from pydantic import BaseModel
+from pydantic import BaseModel, ConfigDict
 
 from missionkit.behaviors.base import Behavior
 from missionkit.behaviors.learned import LearnedBehavior
@@ -152,9 +153,21 @@ def plugin_errors(refresh: bool = False) -> list[str]:
 
 
 def plugin_specs(refresh: bool = False, strict: bool = True) -> dict[str, type[BaseModel]]:
-    """Spec models of the non-built-in types (plug-ins and registered), for the loader."""
+    """Spec models of the non-built-in types (plug-ins and registered), for the loader,
+    each refusing keys it does not declare (:func:`_closed`)."""
     classes = {**plugins(refresh, strict), **_registered}
-    return {name: cls.Spec for name, cls in classes.items()}
+    return {name: _closed(cls.Spec) for name, cls in classes.items()}
+
+
+@functools.cache
+def _closed(spec: type[BaseModel]) -> type[BaseModel]:
+    """``spec``, or a subclass of it that refuses unknown keys, as the built-in specs do: a
+    plain ``BaseModel`` ignores them, so a misspelt field ran on its default unsaid. The
+    subclass's instances are the plug-in's spec all the same (``isinstance`` holds)."""
+    if spec.model_config.get("extra") == "forbid":
+        return spec
+    config = ConfigDict(**{**spec.model_config, "extra": "forbid"})
+    return type(spec.__name__, (spec,), {"model_config": config, "__module__": spec.__module__})
 
 
 def behavior_class(type_name: str) -> BehaviorClass:

@@ -29,6 +29,9 @@ class Learner(Protocol):
     iterations: int
     diverged: bool
     divergence_reason: str
+    #: the iteration at which the DOF met the papers' convergence measure, in this run or
+    #: the run its checkpoint comes from (None: not yet); kept in the checkpoint
+    converged_at: int | None
     background_error: BaseException | None
 
     def act_info(self, state: ArrayLike, greedy: bool = False) -> tuple[float, bool]:

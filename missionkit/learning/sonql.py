@@ -313,6 +313,9 @@ class SONQL:
         #: set once the divergence guard trips; learning then stops for good
         self.diverged = False
         self.divergence_reason = ""
+        #: set by the run when the DOF's convergence measure first holds (the learner has
+        #: no reward window of its own); a checkpoint keeps it, so a later run knows
+        self.converged_at: int | None = None
         #: an exception that ended the background thread, if any
         self.background_error: BaseException | None = None
 
@@ -624,6 +627,7 @@ class SONQL:
                     "sweeps": self.sweeps,
                     "last_loss": self.last_loss,
                     "last_action_was_random": self.last_action_was_random,
+                    "converged_at": self.converged_at,
                     "diverged": self.diverged,
                     "divergence_reason": self.divergence_reason,
                 },
@@ -706,4 +710,6 @@ class SONQL:
         agent.last_action_was_random = bool(c["last_action_was_random"])
         agent.diverged = bool(c["diverged"])
         agent.divergence_reason = str(c["divergence_reason"])
+        at = c.get("converged_at")  # older checkpoints do not say
+        agent.converged_at = None if at is None else int(at)
         return agent
