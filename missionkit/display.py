@@ -48,8 +48,9 @@ def status_panel(s: RunStatus, mission: str) -> Panel:
     head.add_column(style="bold")
     head.add_column()
     head.add_row("task", f"{s.task}  [dim](until {s.task_end})[/dim]")
-    rtf = s.sim_time / s.wall_time if s.wall_time > 0 else 0.0
-    head.add_row("time", f"sim {s.sim_time:7.1f} s   wall {s.wall_time:6.1f} s   ({rtf:,.0f}x)")
+    # over the first half second the factor is mostly the start-up's noise ("195x" paced)
+    rtf = f"{s.sim_time / s.wall_time:,.0f}x" if s.wall_time >= 0.5 else "-"
+    head.add_row("time", f"sim {s.sim_time:7.1f} s   wall {s.wall_time:6.1f} s   ({rtf})")
     seen = "[green]seen[/green]" if s.target_seen else "[yellow]lost[/yellow]"
     head.add_row("target", seen)
     coll = f"   [red]collisions {s.collisions}[/red]" if s.collisions else ""
@@ -62,15 +63,20 @@ def status_panel(s: RunStatus, mission: str) -> Panel:
         head.add_row("behaviors", chain)
     if s.action:
         head.add_row("action", "  ".join(f"{d} {v:+.2f}" for d, v in s.action.items()))
+    if not s.dofs:
+        return Panel(head, title=f"missionkit run {mission}", border_style="blue")
     dofs = Table(box=None, pad_edge=False, header_style="bold")
     for col in ("learned DOF", "mode", "mean20", "epsilon", "iterations", "converged at"):
-        dofs.add_column(col, justify="left" if col in ("learned DOF", "mode") else "right")
+        # folded, not cut to "targ…": a narrow terminal still tells the DOFs apart
+        left = col in ("learned DOF", "mode")
+        dofs.add_column(col, justify="left" if left else "right", overflow="fold")
+    refs = list(s.dofs)
     for ref, d in s.dofs.items():
         style = {"learning": "cyan", "adapting": "green"}.get(d.mode, "")
         dofs.add_row(
-            ref,
+            _short(ref, refs),  # "yaw": the behavior's name is the panel's other half
             Text(d.mode, style=style),
-            number(d.mean_reward),
+            "-" if d.mode == "idle" else number(d.mean_reward),  # others' rewards, not its own
             f"{d.epsilon:.2f}",
             str(d.iterations),
             "-" if d.converged_at is None else str(d.converged_at),

@@ -1140,16 +1140,27 @@ def test_the_status_panel_shows_a_dash_before_any_reward() -> None:
     from missionkit.display import status_panel
     from missionkit.runner import DofStatus, RunStatus
 
-    def drawn(mean: float) -> str:
-        dofs = {"b.yaw": DofStatus("greedy", mean, 0.0, 0, None)}
-        status = RunStatus("t", "-", 1.0, 0.1, 3, False, 1.0, 0, dofs, {}, {})
-        console = Console(record=True, width=100)
+    def drawn(mean: float, mode: str = "greedy", wall: float = 0.1, width: int = 100) -> str:
+        dofs = {"target_following.yaw": DofStatus(mode, mean, 0.0, 0, None)}
+        status = RunStatus("t", "-", 1.0, wall, 3, False, 1.0, 0, dofs, {}, {})
+        console = Console(record=True, width=width)
         console.print(status_panel(status, "m"))
-        row = next(line for line in console.export_text().splitlines() if "b.yaw" in line)
-        return row.split()[3]  # after the border, the DOF and its mode
+        return console.export_text()
 
-    assert drawn(math.nan) == "-"
-    assert drawn(0.25) == "0.25"
+    def mean_cell(text: str) -> str:
+        row = next(line for line in text.splitlines() if line.startswith("│ yaw "))
+        return row.split()[3]  # after the border, the DOF (named short) and its mode
+
+    assert mean_cell(drawn(math.nan)) == "-"
+    assert mean_cell(drawn(0.25)) == "0.25"
+    assert mean_cell(drawn(-1.0, "idle")) == "-"  # an idle DOF's rewards are others' doing
+    assert "(-)" in drawn(0.25, wall=0.1) and "(2x)" in drawn(0.25, wall=0.5)
+    narrow = drawn(0.25, width=40)
+    assert "│ yaw " in narrow and "…" not in narrow  # named short and folded, not cut
+    status = RunStatus("t", "-", 1.0, 1.0, 3, False, 1.0, 0, {}, {}, {})
+    console = Console(record=True, width=100)
+    console.print(status_panel(status, "m"))
+    assert "learned DOF" not in console.export_text()  # no DOF, no empty table
 
 
 def test_numbers_show_no_negative_zero() -> None:
