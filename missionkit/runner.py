@@ -688,8 +688,7 @@ class MissionRun:
                 continue
             if rec.learning.reached(CONVERGENCE_THRESHOLD):
                 rec.converged_at = rec.iterations
-                learner = self.layer.unit(ref).learner
-                learner.converged_at = learner.iterations
+                self.layer.unit(ref).learner.converged_at = rec.iterations  # as summarized
                 self._event("converged", dof=ref, iterations=rec.iterations)
 
     def _skipped(self, task: Task) -> str | None:
@@ -715,9 +714,9 @@ class MissionRun:
             refs = met(cond)
             if refs:
                 said = ", ".join(
-                    f"{r} (at iteration {self.came_converged[r].converged_at})" for r in refs
+                    f"{r} (after {self.came_converged[r].converged_at} iterations)" for r in refs
                 )
-                return f"skipped: {said} came converged from --weights"
+                return f"skipped: {said} had converged where its --weights come from"
         return None
 
     def _learner_errors(self) -> None:

@@ -1032,13 +1032,12 @@ def test_weights_of_a_converged_run_skip_its_learning(write_mission: Any, tmp_pa
     assert s1["weights"] is None and s2["weights"] == str(first)
     converged_at = torch.load(first / "weights" / "target_following.yaw.pt")["counters"]
     at = converged_at["converged_at"]
-    assert (
-        isinstance(at, int) and at <= s1["learning"]["target_following.yaw"]["learning_iterations"]
-    )
+    assert at == s1["learning"]["target_following.yaw"]["iterations_to_converge"]  # as said
     (task,) = s2["tasks"]
     assert (task["outcome"], task["steps"], task["duration_s"]) == ("success", 0, 0.0)
     assert task["reason"] == (
-        f"skipped: target_following.yaw (at iteration {at}) came converged from --weights"
+        f"skipped: target_following.yaw (after {at} iterations) had converged where its "
+        "--weights come from"
     )
     assert s2["steps"] == 0 and s2["learning"]["target_following.yaw"]["learning_iterations"] == 0
     # a run from that run's weights skips it too: what the checkpoint says is kept

@@ -29,8 +29,9 @@ class Learner(Protocol):
     iterations: int
     diverged: bool
     divergence_reason: str
-    #: the iteration at which the DOF met the papers' convergence measure, in this run or
-    #: the run its checkpoint comes from (None: not yet); kept in the checkpoint
+    #: after how many learning iterations the DOF met the papers' convergence measure (the
+    #: summary's ``iterations_to_converge``), in this run or the run its checkpoint comes
+    #: from (None: not yet); kept in the checkpoint
     converged_at: int | None
     background_error: BaseException | None
 
