@@ -474,6 +474,8 @@ def run(
             raise
         print_plain(f"--weights: {e}" if isinstance(e, WeightsError) else f"{file}: {e}", err)
         raise typer.Exit(EXIT_INVALID) from None
+    for note in () if quiet else mission_run.weights_notes:  # it runs all the same
+        print_plain(f"--weights: warning: {note}", err)
     # SIGINT and SIGTERM end the run cleanly; after it, one more does not cut its summary
     with _on_signals(lambda signum, frame: mission_run.request_stop()):
         try:

@@ -221,6 +221,8 @@ class MissionRun:
                 learner = self.layer.unit(ref).learner
                 if learner.converged_at is not None:
                     self.came_converged[ref] = learner
+        #: what the checkpoints of ``--weights`` have amiss (another vehicle's), to be said
+        self.weights_notes = [n for u in self.layer.units.values() if (n := u.weights_note)]
         # Run state.
         self.t = 0.0
         self.steps = 0

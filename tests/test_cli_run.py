@@ -1200,3 +1200,32 @@ def test_a_behavior_that_crashes_is_named_and_the_run_summarized(
     assert "tasks" in result.stdout and str(out) in result.stdout  # the summary, and where
     s = summary(out)
     assert s["error"] == said and s["outcome"] == "failure"
+
+
+def test_weights_of_another_vehicle_are_said(write_mission: Any, tmp_path: Path) -> None:
+    """ODIN's x took URIS's checkpoint without a word (the DOF names and network fit):
+    the checkpoint names its vehicle, and a run on another one is warned."""
+    tasks = [{"name": "learn_yaw", "learn": ["target_following.yaw"],
+              "idle": ["target_following.x"], "until": [{"duration": 3}]}]  # fmt: skip
+    first = tmp_path / "first"
+    assert invoke("run", write_mission(tasks), "--out", first, "--quiet")[0] == 0
+    assert torch.load(first / "weights" / "target_following.yaw.pt")["vehicle"] == "uris"
+    uris = Path(__file__).resolve().parent.parent / "missionkit" / "profiles" / "uris.yaml"
+    copy = tmp_path / "uris_copy.yaml"
+    copy.write_text(uris.read_text(encoding="utf-8").replace("name: uris", "name: uris_copy"))
+    other = write_mission(tasks, file="other.yaml", vehicle=str(copy))
+    result = cli.invoke(
+        app, ["run", str(other), "--out", str(tmp_path / "b"), "--weights", str(first)]
+    )
+    assert result.exit_code == 0, result.output
+    assert (
+        "--weights: warning: target_following.yaw: its checkpoint was learned on vehicle 'uris', "
+        "and this run's is 'uris_copy'"
+    ) in " ".join(result.stderr.split())
+    # its own checkpoints now name the vehicle they learn on; the same vehicle: no warning
+    assert (
+        torch.load(tmp_path / "b" / "weights" / "target_following.yaw.pt")["vehicle"] == "uris_copy"
+    )
+    same = cli.invoke(app, ["run", str(write_mission(tasks, file="same.yaml")), "--out",
+                            str(tmp_path / "c"), "--weights", str(first)])  # fmt: skip
+    assert same.exit_code == 0 and "warning" not in same.stderr

@@ -190,9 +190,20 @@ class LearnedDof:
     """
 
     def __init__(
-        self, behavior: str, dof: str, spec: models.SonqlDof, seed: int, period: float
+        self,
+        behavior: str,
+        dof: str,
+        spec: models.SonqlDof,
+        seed: int,
+        period: float,
+        vehicle: str | None = None,
     ) -> None:
         from missionkit.learning.sonql import SONQL
+
+        #: the vehicle it learns on (its checkpoints say so); ``weights_note``: what
+        #: :meth:`load_weights` found amiss (a checkpoint of another vehicle's), or None
+        self.vehicle = vehicle
+        self.weights_note: str | None = None
 
         self.behavior = behavior
         self.dof = dof
@@ -204,7 +215,7 @@ class LearnedDof:
         self._needs_target = spec.reads_target()
         self.reward_fn = RewardFunction(spec.reward)
         self.settings = learner_settings(spec, seed, period)
-        self._learner: Learner = SONQL(self.settings)
+        self._learner: Learner = SONQL(self.settings, vehicle=vehicle)
         self._adapt_below = spec.sonql.adapt_below
         self._lost = spec.reward.lost
         self._mode: DofMode = "greedy"
@@ -252,7 +263,7 @@ class LearnedDof:
         from missionkit.learning.sonql import SONQL
 
         self.settings = dataclasses.replace(self.settings, seed=seed)
-        self._learner = SONQL(self.settings)
+        self._learner = SONQL(self.settings, vehicle=self.vehicle)
         self.reset()
 
     def load_weights(self, path: str | os.PathLike[str]) -> None:
@@ -262,9 +273,17 @@ class LearnedDof:
         from missionkit.learning.sonql import SONQL
 
         try:
-            self.learner = SONQL.load(path, self.settings)
+            learner = SONQL.load(path, self.settings)
         except ValueError as e:
             raise ValueError(f"{self.ref}: {e}") from e
+        came = learner.vehicle
+        if came is not None and self.vehicle is not None and came != self.vehicle:
+            self.weights_note = (
+                f"{self.ref}: its checkpoint was learned on vehicle '{came}', and this run's "
+                f"is '{self.vehicle}' (its samples and rewards are of the other's dynamics)"
+            )
+        learner.vehicle = self.vehicle  # what it learns from here on, on this vehicle
+        self.learner = learner
 
     @property
     def seed(self) -> int:
@@ -362,7 +381,12 @@ class LearnedBehavior(Behavior[models.SonqlBehavior]):
             )
         self.units: dict[str, LearnedDof] = {
             dof: LearnedDof(
-                name, dof, dof_spec, derive_seed(seed, name, dof), profile.behavior_period
+                name,
+                dof,
+                dof_spec,
+                derive_seed(seed, name, dof),
+                profile.behavior_period,
+                profile.name,
             )
             for dof, dof_spec in spec.dofs.items()
         }

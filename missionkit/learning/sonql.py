@@ -260,7 +260,7 @@ class SONQL:
     computes, so the background thread learns beside the control thread.
     """
 
-    def __init__(self, settings: SONQLSettings | None = None) -> None:
+    def __init__(self, settings: SONQLSettings | None = None, vehicle: str | None = None) -> None:
         if settings is not None and not isinstance(settings, SONQLSettings):
             raise TypeError(
                 f"settings must be SONQLSettings, got {type(settings).__name__} (for a "
@@ -316,6 +316,9 @@ class SONQL:
         #: set by the run when the DOF's convergence measure first holds (the learner has
         #: no reward window of its own); a checkpoint keeps it, so a later run knows
         self.converged_at: int | None = None
+        #: the vehicle it learns on (a profile's name), kept in its checkpoints: a run that
+        #: starts from them on another vehicle is told
+        self.vehicle = vehicle
         #: an exception that ended the background thread, if any
         self.background_error: BaseException | None = None
 
@@ -615,6 +618,7 @@ class SONQL:
                 "version": CHECKPOINT_VERSION,
                 "settings": settings,
                 "state": names,
+                "vehicle": self.vehicle,  # a key of its own, as "state": older ones ignore it
                 "weights": self._published_state_dict(),
                 "database": {
                     **db,
@@ -712,4 +716,6 @@ class SONQL:
         agent.divergence_reason = str(c["divergence_reason"])
         at = c.get("converged_at")  # older checkpoints do not say
         agent.converged_at = None if at is None else int(at)
+        vehicle = obj.get("vehicle")
+        agent.vehicle = None if vehicle is None else str(vehicle)
         return agent
