@@ -69,6 +69,12 @@ class StepFacts:
     hit: str | None = None
 
 
+def least_wall(min_wall: float, steps: int) -> float | None:
+    """The least hull-to-wall distance as a summary says it (m, to the micrometre; None
+    before a step; + 0.0: a hull on the wall reads 0.0, not -0.0)."""
+    return round(min_wall, 6) + 0.0 if steps else None
+
+
 def active_command(commands: Sequence[TeleopCommand], t: float) -> TeleopCommand | None:
     """The scripted operator command running at time ``t`` (on the commands' own clock)."""
     for cmd in commands:
@@ -198,8 +204,8 @@ class ActiveTask:
 
     @property
     def least_wall(self) -> float | None:
-        """The least hull-to-wall distance over the task's steps (m; None before a step)."""
-        return round(self.min_wall, 6) + 0.0 if self.steps else None  # + 0.0: no "-0.0"
+        """The least hull-to-wall distance over the task's steps (:func:`least_wall`)."""
+        return least_wall(self.min_wall, self.steps)
 
     def expectations(self, judged: bool = True) -> list[Verdict]:
         """Each of the task's ``expect`` bars with the value measured; ``met`` is None when

@@ -30,6 +30,7 @@ from missionkit.deliberative import (
     StepFacts,
     TaskEnd,
     active_command,
+    least_wall,
 )
 from missionkit.learning.learner import Learner
 from missionkit.mission.base import check_seed, is_real
@@ -707,9 +708,7 @@ class MissionRun:
                 return [ref] if came is not None and came is self.layer.unit(ref).learner else None
             if isinstance(cond, AllCond):
                 parts = [met(c) for c in cond.all]
-                return (
-                    None if any(p is None for p in parts) else [r for p in parts for r in p or []]
-                )
+                return [r for p in parts if p for r in p] if all(parts) else None
             return None
 
         for cond in task.until:
@@ -761,26 +760,22 @@ class MissionRun:
             }
             if rec.background_error is not None:
                 learning[ref]["learner_error"] = rec.background_error
-        return {
-            "mission": self.mission.name,
-            "seed": self.seed,
-            "outcome": outcome,
-            "sim_time_s": round(self.t, 6),
-            "wall_time_s": round(wall, 6),
-            "real_time_factor": round(self.t / wall, 2) if wall > 0 else None,
-            "steps": self.steps,
-            "behavior_period_s": self.period,
-            "weights": None if self.options.weights is None else str(self.options.weights),
-            "tasks": self.task_results,
-            "expects": _expects(self.mission),
-            "restarts": self.restarts,
-            **({"error": self.error} if self.error is not None else {}),
-            "learning": learning,
-            "safety": {
-                "min_wall_distance_m": round(self.min_wall, 6) + 0.0 if self.steps else None,
-                "collisions": self.collisions,
-            },
-        }
+        return _summary_doc(
+            self.mission,
+            self.seed,
+            outcome,
+            self.period,
+            sim_time=self.t,
+            wall_time=wall,
+            steps=self.steps,
+            weights=self.options.weights,
+            tasks=self.task_results,
+            restarts=self.restarts,
+            error=self.error,
+            learning=learning,
+            min_wall=self.min_wall,
+            collisions=self.collisions,
+        )
 
 
 def _expects(mission: Mission) -> list[str]:
@@ -794,27 +789,52 @@ def _expects(mission: Mission) -> list[str]:
     ]
 
 
+def _summary_doc(
+    mission: Mission,
+    seed: int,
+    outcome: str,
+    period: float,
+    *,
+    sim_time: float = 0.0,
+    wall_time: float = 0.0,
+    steps: int = 0,
+    weights: str | Path | None = None,
+    tasks: list[dict[str, Any]] | None = None,
+    restarts: int = 0,
+    error: str | None = None,
+    learning: dict[str, Any] | None = None,
+    min_wall: float = math.inf,
+    collisions: int = 0,
+) -> dict[str, Any]:
+    """A run's ``summary.json``, REFERENCE §5's fields and more, in one order for every run
+    (one that ran, and one that could not be made)."""
+    return {
+        "mission": mission.name,
+        "seed": seed,
+        "outcome": outcome,
+        "sim_time_s": round(sim_time, 6),
+        "wall_time_s": round(wall_time, 6),
+        "real_time_factor": round(sim_time / wall_time, 2) if wall_time > 0 else None,
+        "steps": steps,
+        "behavior_period_s": period,
+        "weights": None if weights is None else str(weights),
+        "tasks": [] if tasks is None else tasks,
+        "expects": _expects(mission),
+        "restarts": restarts,
+        **({"error": error} if error is not None else {}),
+        "learning": {} if learning is None else learning,
+        "safety": {"min_wall_distance_m": least_wall(min_wall, steps), "collisions": collisions},
+    }
+
+
 def unmade_summary(loaded: LoadedMission, seed: int, error: BaseException) -> dict[str, Any]:
     """The summary of a run that could not even be made (a behavior plug-in whose
     constructor raises, say): a failure with its error and nothing run, so that a sweep
     counts it and goes on."""
-    return {
-        "mission": loaded.mission.name,
-        "seed": seed,
-        "outcome": "failure",
-        "sim_time_s": 0.0,
-        "wall_time_s": 0.0,
-        "real_time_factor": None,
-        "steps": 0,
-        "behavior_period_s": float(loaded.profile.behavior_period),
-        "weights": None,
-        "tasks": [],
-        "expects": _expects(loaded.mission),
-        "restarts": 0,
-        "error": f"the run could not be made: {type(error).__name__}: {error}",
-        "learning": {},
-        "safety": {"min_wall_distance_m": None, "collisions": 0},
-    }
+    why = f"the run could not be made: {type(error).__name__}: {error}"
+    return _summary_doc(
+        loaded.mission, seed, "failure", float(loaded.profile.behavior_period), error=why
+    )
 
 
 def load(path: str | Path, overrides: Sequence[str] = ()) -> LoadedMission:

@@ -62,16 +62,8 @@ class Repulsion(Behavior[models.RepulsionBehavior]):
 
     Spec = models.RepulsionBehavior
 
-    def activation(self, wall_distance: float) -> float:
-        s = self.spec
-        if wall_distance <= s.safety_distance:
-            return 1.0
-        if wall_distance >= s.influence_distance:
-            return 0.0
-        return (s.influence_distance - wall_distance) / (s.influence_distance - s.safety_distance)
-
     def step(self, obs: Observation) -> Response:
-        a = self.activation(obs.readings["wall_distance"])
+        a = self.spec.activation_at(obs.readings["wall_distance"])
         vertical = self._vertical(obs.readings)
         if a == 0.0 and vertical is None:
             return Response.inactive(self.n_dofs)
@@ -100,7 +92,7 @@ class Repulsion(Behavior[models.RepulsionBehavior]):
         if not self.spec.vertical or "z" not in self.index:
             return None
         surface, floor = readings["surface_distance"], readings["floor_distance"]
-        a = self.activation(min(surface, floor))
+        a = self.spec.activation_at(min(surface, floor))
         return (a, 1.0 if surface < floor else -1.0) if a > 0.0 else None
 
 

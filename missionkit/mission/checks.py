@@ -272,18 +272,18 @@ class _Checker:
         the held depth is within its reach of the surface or the floor, its activation
         still takes its share of every behavior below it, all over the tank."""
         hold = self.m.world.hold_depth
-        if hold is None or spec.safety_distance >= spec.influence_distance:  # said apart
+        if hold is None:
             return
         clearance = min(hold, self.m.world.tank.depth - hold) - self.hull
-        a = (spec.influence_distance - clearance) / (spec.influence_distance - spec.safety_distance)
-        if clearance >= spec.influence_distance or a <= 0:
+        a = spec.activation_at(clearance)
+        if a == 0.0:
             self.heave(path, "its push off the surface and the floor does nothing")
             return
         self.heave(
             path,
             f"its push off the surface and the floor does nothing, and at that depth, "
             f"{_g(round(clearance, 3))} m from the nearer of them, within influence_distance "
-            f"{_g(spec.influence_distance)}, its activation stays at {min(a, 1.0):.2f}: "
+            f"{_g(spec.influence_distance)}, its activation stays at {a:.2f}: "
             "the behaviors below it are held back by that much all over the tank",
         )
 

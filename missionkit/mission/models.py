@@ -306,6 +306,18 @@ class RepulsionBehavior(BehaviorBase):
         "and does not hold its depth).",
     )
 
+    def activation_at(self, distance: float) -> float:
+        """The activation at ``distance`` (m) from a boundary: 0 from ``influence_distance``
+        out, 1 from ``safety_distance`` in, linear between (the behavior's, and what
+        validation reads of it)."""
+        if distance <= self.safety_distance:
+            return 1.0
+        if distance >= self.influence_distance:
+            return 0.0
+        return (self.influence_distance - distance) / (
+            self.influence_distance - self.safety_distance
+        )
+
 
 class TeleoperationBehavior(BehaviorBase):
     """An operator's commands; in simulation they come from scripted commands."""

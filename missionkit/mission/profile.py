@@ -351,9 +351,10 @@ class VehicleProfile(StrictModel):
                     warning=True,
                 )
             ]
-        limit = self.force_limits()["z"]
-        if limit == 0.0 or abs(net) < limit:  # 0: no heave thrust at all, said of 'dofs'
+        margin = self.heave_margin(0.0)  # against the net buoyancy alone
+        if margin == 0.0 or margin > 1.0:  # 0: no heave thrust at all, said of 'dofs'
             return []
+        limit = self.force_limits()["z"]
         return [
             Problem(
                 ("physics", "buoyancy"),
