@@ -715,6 +715,30 @@ def test_broken_plugin_names_its_entry_point(
         registry.behavior_class("ghost")
 
 
+def test_a_mission_naming_a_broken_plugins_type_is_told_why(
+    fake_plugins: list[importlib.metadata.EntryPoint], tmp_path: Path
+) -> None:
+    """It was told the type is unknown, the plug-in's error left to a warning line (and to
+    nothing at all through the Python API)."""
+    from missionkit.mission.errors import MissionInvalid
+    from missionkit.runner import load
+
+    fake_plugins.append(ep("ghost", "mk_no_such_module:Ghost"))
+    text = (ROOT / "missions" / "uris_wall.yaml").read_text(encoding="utf-8")
+    mission = tmp_path / "m.yaml"
+    mission.write_text(text.replace("type: recovery", "type: ghost", 1), encoding="utf-8")
+    with pytest.raises(MissionInvalid) as info:
+        load(mission)
+    (d,) = info.value.diagnostics
+    assert d.path == "behaviors.target_recovery.type"
+    assert d.message.startswith("behavior type 'ghost' cannot be used: behavior plug-in ")
+    assert "'ghost = mk_no_such_module:Ghost'" in d.message
+    assert "ModuleNotFoundError" in d.message
+    mission.write_text(text.replace("type: recovery", "type: ghosts", 1), encoding="utf-8")
+    with pytest.raises(MissionInvalid, match="unknown behavior type 'ghosts'"):
+        load(mission)
+
+
 class StrollSpec(BaseModel):
     type: Literal["stroll"]
 

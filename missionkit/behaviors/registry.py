@@ -41,6 +41,7 @@ __all__ = [
     "PluginError",
     "behavior_class",
     "create",
+    "plugin_error",
     "plugin_errors",
     "plugin_specs",
     "plugins",
@@ -64,7 +65,8 @@ BUILTIN_CLASSES: dict[str, BehaviorClass] = {
 }
 
 _registered: dict[str, BehaviorClass] = {}
-_discovered: tuple[dict[str, BehaviorClass], list[str]] | None = None
+#: (the usable plug-ins by type, and (type, why) for each entry point that is not)
+_discovered: tuple[dict[str, BehaviorClass], list[tuple[str, str]]] | None = None
 
 
 class PluginError(RuntimeError):
@@ -107,28 +109,29 @@ def unregister(type_name: str) -> None:
     _registered.pop(type_name, None)
 
 
-def _discover() -> tuple[dict[str, BehaviorClass], list[str]]:
+def _discover() -> tuple[dict[str, BehaviorClass], list[tuple[str, str]]]:
     found: dict[str, BehaviorClass] = {}
     origin: dict[str, str] = {}
-    errors: list[str] = []
+    errors: list[tuple[str, str]] = []
     for ep in importlib.metadata.entry_points(group=ENTRY_POINT_GROUP):
         where = f"behavior plug-in '{ep.name} = {ep.value}' (entry point group {ENTRY_POINT_GROUP})"
         try:
             cls = _check_class(ep.load(), ep.name)
         except Exception as exc:
-            errors.append(f"{where}: {type(exc).__name__}: {exc}")
+            errors.append((ep.name, f"{where}: {type(exc).__name__}: {exc}"))
             continue
         if ep.name in BUILTIN_CLASSES:
-            errors.append(f"{where}: '{ep.name}' is a built-in behavior type")
+            errors.append((ep.name, f"{where}: '{ep.name}' is a built-in behavior type"))
         elif ep.name in found:
-            errors.append(f"{where}: type '{ep.name}' is also provided by {origin[ep.name]}")
+            also = f"{where}: type '{ep.name}' is also provided by {origin[ep.name]}"
+            errors.append((ep.name, also))
         else:
             found[ep.name] = cls
             origin[ep.name] = ep.value
     return found, errors
 
 
-def _discovery(refresh: bool) -> tuple[dict[str, BehaviorClass], list[str]]:
+def _discovery(refresh: bool) -> tuple[dict[str, BehaviorClass], list[tuple[str, str]]]:
     global _discovered
     if _discovered is None or refresh:
         _discovered = _discover()
@@ -143,13 +146,19 @@ def plugins(refresh: bool = False, strict: bool = True) -> dict[str, BehaviorCla
     """
     found, errors = _discovery(refresh)
     if errors and strict:
-        raise PluginError("\n".join(errors))
+        raise PluginError("\n".join(why for _, why in errors))
     return dict(found)
 
 
 def plugin_errors(refresh: bool = False) -> list[str]:
     """Why each broken plug-in cannot be used (empty when all load)."""
-    return list(_discovery(refresh)[1])
+    return [why for _, why in _discovery(refresh)[1]]
+
+
+def plugin_error(type_name: str) -> str | None:
+    """Why the plug-in entry point named ``type_name`` cannot be used (None if none is
+    broken): a mission naming the type is told that, not that the type is unknown."""
+    return next((why for name, why in _discovery(False)[1] if name == type_name), None)
 
 
 def plugin_specs(refresh: bool = False, strict: bool = True) -> dict[str, type[BaseModel]]:
@@ -181,7 +190,7 @@ def behavior_class(type_name: str) -> BehaviorClass:
     known = [*BUILTIN_CLASSES, *_registered, *found]
     msg = f"unknown behavior type '{type_name}'{did_you_mean(type_name, known)}"
     if errors:
-        msg += "; broken plug-ins:\n" + "\n".join(errors)
+        msg += "; broken plug-ins:\n" + "\n".join(why for _, why in errors)
     raise ValueError(msg)
 
 

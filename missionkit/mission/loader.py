@@ -24,6 +24,7 @@ from pydantic import BaseModel, Discriminator, Field, Tag, ValidationError, crea
 from pydantic.fields import FieldInfo
 from pydantic_core import ErrorDetails
 
+from missionkit.mission.base import BEHAVIOR_ENTRY_POINTS as PLUGINS
 from missionkit.mission.base import DOFS, NAME_PATTERN, Name, Path, Problem, did_you_mean
 from missionkit.mission.checks import cross_check, priority_problems
 from missionkit.mission.errors import (
@@ -801,6 +802,9 @@ def _translate_one(err: ErrorDetails, where: _Where) -> _Found:
         tag = ctx.get("tag", value)
         hint = did_you_mean(str(tag), tags) or f" (expected one of: {', '.join(tags)})"
         message = f"unknown {noun} {disc} {_show(tag)}{hint}".replace("  ", " ")
+        broken = _broken_plugin(str(tag)) if owner == "behaviors" else None
+        if broken is not None:
+            message = f"behavior type {_show(tag)} cannot be used: {broken}"
         if disc.endswith("()"):  # a callable discriminator names no key
             return _Found(message, path)
         return _Found(message, (*path, disc), "value")
@@ -826,6 +830,18 @@ def _translate_one(err: ErrorDetails, where: _Where) -> _Found:
     # a custom message quotes the words it takes: a misspelt one gets its suggestion
     hint = did_you_mean(value, _QUOTED.findall(message)) if isinstance(value, str) else ""
     return _Found(f"{message} (got {describe(value)}){hint}", path)
+
+
+def _broken_plugin(type_name: str) -> str | None:
+    """Why the installed plug-in of behavior type ``type_name`` cannot be used, if there is
+    one (the registry, which imports the behavior library, is read only then)."""
+    import importlib.metadata
+
+    if all(ep.name != type_name for ep in importlib.metadata.entry_points(group=PLUGINS)):
+        return None
+    from missionkit.behaviors.registry import plugin_error
+
+    return plugin_error(type_name)
 
 
 def _translate(
