@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import contextlib
 import io
+import itertools
 import json
 import os
 import shlex
@@ -17,7 +18,7 @@ import sys
 from collections.abc import Callable, Collection, Generator, Iterable, Iterator, Mapping, Sequence
 from enum import StrEnum
 from pathlib import Path
-from typing import TYPE_CHECKING, Annotated, Any, NamedTuple
+from typing import TYPE_CHECKING, Annotated, Any, NamedTuple, NoReturn
 
 import typer
 from rich.console import Console
@@ -532,7 +533,10 @@ def _claim_out(out_dir: Path | None, default_name: str, what: str) -> tuple[Path
         return target, top or target
     except OSError as e:
         if out_dir is not None and isinstance(e, FileExistsError) and os.path.lexists(out_dir):
-            print_plain(f"--out: {out_dir} already exists; a {what} never overwrites one", err)
+            again = "; --resume goes on with it" * (out_dir / SWEEP_RECORD).is_file()
+            print_plain(
+                f"--out: {out_dir} already exists; a {what} never overwrites one{again}", err
+            )
         else:
             where = out_dir or "runs/ (where a run goes without --out)"
             print_plain(f"--out: cannot create {where}: {_why(e)}", err)
@@ -547,6 +551,130 @@ def _unclaim(target: Path, top: Path) -> None:
             d.rmdir()
             if d == top:
                 break
+
+
+#: A sweep's directory's record of what it runs, written as it starts: ``--resume`` reads
+#: it to tell that it goes on with the same sweep.
+SWEEP_RECORD = "sweep.json"
+
+
+def _sweep_record(
+    mission: str, file: str, variants: list[Variant], each: list[Any]
+) -> dict[str, Any]:
+    """What a sweep runs: each variant's overrides and the fingerprint of the mission they
+    give (the resolved mission and its vehicle file, of which with the seed a run is a
+    pure function)."""
+    import hashlib
+
+    def fingerprint(loaded: Any) -> str:
+        text = loaded.text + "\0" + (loaded.profile_text or "")
+        return hashlib.sha256(text.encode("utf-8")).hexdigest()
+
+    shown = [
+        {"overrides": v.overrides, "mission_sha256": fingerprint(m)}
+        for v, m in zip(variants, each, strict=True)
+    ]
+    return {"mission": mission, "file": file, "variants": shown}
+
+
+def _write_record(target: Path, record: dict[str, Any]) -> None:
+    from missionkit.atomic import write_atomic
+
+    try:
+        write_atomic(target / SWEEP_RECORD, json.dumps(record, indent=1) + "\n")
+    except OSError as e:  # the sweep runs all the same: it only cannot be resumed
+        print_plain(f"{target / SWEEP_RECORD}: cannot write: {_why(e)}", err)
+
+
+def _resumable(out_dir: Path | None, record: dict[str, Any]) -> Path:
+    """``--out``'s directory, a sweep of the missions ``record`` says (exit 2 if not)."""
+    from missionkit.telemetry import read_text
+
+    def refuse(why: str) -> NoReturn:
+        print_plain(f"--resume: {why}", err)
+        raise typer.Exit(EXIT_INVALID)
+
+    if out_dir is None:
+        refuse("give the directory of the sweep to go on with, as --out DIR")
+    if not out_dir.is_dir():
+        refuse(f"{out_dir} is not a directory: no sweep to go on with")
+    try:
+        was = json.loads(read_text(out_dir / SWEEP_RECORD))
+    except FileNotFoundError:
+        refuse(
+            f"{out_dir} has no {SWEEP_RECORD}: not a sweep's directory, or one made by a "
+            "missionkit without --resume"
+        )
+    except (OSError, UnicodeDecodeError, ValueError) as e:
+        refuse(f"{out_dir / SWEEP_RECORD}: cannot read: {_why(e) if isinstance(e, OSError) else e}")
+    ran = was.get("variants") if isinstance(was, dict) else None
+    if not isinstance(ran, list) or not all(isinstance(v, dict) for v in ran):
+        refuse(f"{out_dir / SWEEP_RECORD} is not a sweep's record")
+    if len(ran) != len(record["variants"]):
+        refuse(
+            f"{out_dir} ran {plural(len(ran), 'variant')}, these options give "
+            f"{len(record['variants'])} (its --vary: as it was given)"
+        )
+    for i, (old, new) in enumerate(zip(ran, record["variants"], strict=True)):
+        if old.get("mission_sha256") != new["mission_sha256"]:
+            which = f"variant-{i + 1}'s mission" if len(ran) > 1 else "its mission"
+            refuse(
+                f"{out_dir} ran another mission: {which} is not the one these options give "
+                f"(the file, its vehicle file, --set or --vary changed; it ran with "
+                f"{', '.join(map(str, old.get('overrides') or [])) or 'no --set'})"
+            )
+    return out_dir
+
+
+def _runs_before(directory: Path, seeds: list[int]) -> list[dict[str, Any]]:
+    """The summaries a sweep resumed has in ``directory`` (exit 2 if one is of a seed
+    ``--seeds`` leaves out: the report would count runs the options do not name)."""
+    from missionkit.telemetry import read_json_lines
+
+    path = directory / "summaries.jsonl"
+    try:
+        runs = read_json_lines(path) if path.exists() else []
+    except (OSError, UnicodeDecodeError) as e:
+        print_plain(f"--resume: {path}: cannot read: {_why(e)}", err)
+        raise typer.Exit(EXIT_INVALID) from None
+    wanted = set(seeds)
+    outside = sorted({r["seed"] for r in runs} - wanted)
+    if outside:
+        shown = ", ".join(map(str, outside[:5])) + (", ..." if len(outside) > 5 else "")
+        print_plain(f"--resume: {path} has runs of seeds --seeds leaves out ({shown})", err)
+        raise typer.Exit(EXIT_INVALID)
+    return runs
+
+
+def _resume_in(
+    dirs: list[Path],
+    before: list[list[dict[str, Any]]],
+    seeds: list[int],
+    keep_runs: bool,
+    quiet: bool,
+) -> None:
+    """Ready each variant's directory to go on: its ``summaries.jsonl`` cut to the runs
+    read (a line cut short by what stopped it goes), the directory of a run cut short
+    (``--keep-runs``) moved aside as ``seed-N.cut``, not written over."""
+    from missionkit.atomic import write_atomic
+    from missionkit.sweep import run_dir
+
+    for d, runs in zip(dirs, before, strict=True):
+        write_atomic(d / "summaries.jsonl", "".join(json.dumps(r) + "\n" for r in runs))
+        done = {r["seed"] for r in runs}
+        for seed in seeds if keep_runs else ():
+            cut = run_dir(d / "runs", seed)
+            if seed in done or not os.path.lexists(cut):
+                continue
+            names = (f"{cut.name}.cut" + (f"-{k}" if k > 1 else "") for k in itertools.count(1))
+            aside = next(p for name in names if not os.path.lexists(p := cut.with_name(name)))
+            cut.rename(aside)
+            if not quiet:
+                print_plain(f"{cut}: a run cut short, kept as {aside.name}", err)
+    if not quiet:
+        n, total = sum(map(len, before)), len(seeds) * len(dirs)
+        where = dirs[0].parent if len(dirs) > 1 else dirs[0]
+        print_plain(f"going on with {where}: {n} of {total} runs done, {total - n} to run", err)
 
 
 #: The most seeds one sweep takes (~4 days of URIS runs on two cores): a range past it is
@@ -648,6 +776,16 @@ def sweep(
             "--set takes the varied values. Each variant's sweep is DIR/variant-N.",
         ),
     ] = None,
+    resume: Annotated[
+        bool,
+        typer.Option(
+            "--resume",
+            help="Go on with the sweep in --out DIR (stopped by Ctrl-C, a worker that died, "
+            "a machine lost): run only the seeds it has no summary of, keep the others, "
+            "and report them all; the mission, --set and --vary must give the missions it "
+            "ran, --seeds may add seeds.",
+        ),
+    ] = False,
 ) -> None:
     """Run a mission once per seed on a process pool (or Ray) and report across the seeds;
     with `--vary`, once per seed and variant, the variants side by side (exit 0 when every
@@ -662,9 +800,12 @@ def sweep(
     for d in () if quiet else loaded.warnings:  # it runs all the same
         print_plain(d.format(), err)
     variants = grid_variants(base, axes)  # no field varied: the one, as given
+    each = [loaded] if not axes else []
     for v in variants if axes else ():  # each loaded now, so that a bad one exits 2 at once
         labelled = [Override(f"{p}={x}", "--vary", axes[p][x]) for p, x in v.values.items()]
-        _load_or_exit(file, [*base, *labelled], context=f" (--vary {_label(v.values)})")
+        each.append(
+            _load_or_exit(file, [*base, *labelled], context=f" (--vary {_label(v.values)})")
+        )
     tasks = [t.name for t in loaded.mission.tasks]
     focus = loaded.mission.focus_task() if focus is None else focus
     if focus not in tasks:
@@ -676,12 +817,21 @@ def sweep(
 
     from missionkit.sweep import BackendUnavailable, iter_grid, unmet
 
-    target, top = _claim_out(out_dir, f"{loaded.mission.name}-sweep", "sweep")
+    record = _sweep_record(loaded.mission.name, file, variants, each)
+    if resume:
+        target = top = _resumable(out_dir, record)
+    else:
+        target, top = _claim_out(out_dir, f"{loaded.mission.name}-sweep", "sweep")
     dirs = [target] if not axes else [target / f"variant-{i + 1}" for i in range(len(variants))]
+    before = [_runs_before(d, seeds) for d in dirs] if resume else [[] for _ in dirs]
     interrupt = _Interrupt()
     with _on_signals(interrupt):
+        if not resume:
+            _write_record(target, record)
         for d in dirs:
             d.mkdir(exist_ok=True)
+        if resume:
+            _resume_in(dirs, before, seeds, keep_runs, quiet)
         pool = workers or os.cpu_count() or 1
         results = iter_grid(
             file,
@@ -691,15 +841,22 @@ def sweep(
             [d / "runs" if keep_runs else None for d in dirs],
             backend.value,
             address,
+            [[r["seed"] for r in runs] for runs in before],
         )
         try:
-            runs, stopped = _sweep_into(dirs, results, len(seeds), quiet, interrupt)
+            runs, stopped = _sweep_into(dirs, results, len(seeds), quiet, interrupt, before)
         except BackendUnavailable as e:  # before any run (Ray missing, no cluster): none kept
-            for d in dirs:
-                (d / "summaries.jsonl").unlink(missing_ok=True)
-                _unclaim(d, top)
+            if not resume:  # else the files hold the runs before
+                for d in dirs:
+                    (d / "summaries.jsonl").unlink(missing_ok=True)
+                (target / SWEEP_RECORD).unlink(missing_ok=True)
+                for d in dirs:
+                    _unclaim(d, top)
             print_plain(f"--backend {backend.value}: {e}", err)
             raise typer.Exit(EXIT_INVALID) from None
+        position = {s: i for i, s in enumerate(seeds)}
+        for variant_runs in runs:  # the runs before, then the new ones: in seed order
+            variant_runs.sort(key=lambda r: position[r["seed"]])
         interrupt.disarm()  # the runs are over: another signal does not cut their report short
         what = {
             "mission": loaded.mission.name,
@@ -879,19 +1036,21 @@ def _sweep_into(
     n_seeds: int,
     quiet: bool,
     interrupt: _Interrupt,
+    before: list[list[dict[str, Any]]],
 ) -> tuple[list[list[dict[str, Any]]], str | None]:
-    """Each variant's summaries (``iter_grid``'s, started by the first), each appended to
-    the ``summaries.jsonl`` of the variant's directory in ``dirs`` as it comes, and what
-    stopped the sweep before its last run: None, :data:`INTERRUPTED` (a signal, taken by
-    ``interrupt``, the handler of SIGINT and SIGTERM) or a worker process that died."""
+    """Each variant's summaries, ``before``'s (a sweep resumed) then ``iter_grid``'s
+    (started by the first), each appended to the ``summaries.jsonl`` of the variant's
+    directory in ``dirs`` as it comes, and what stopped the sweep before its last run:
+    None, :data:`INTERRUPTED` (a signal, taken by ``interrupt``, the handler of SIGINT and
+    SIGTERM) or a worker process that died."""
     from missionkit.sweep import WorkerDied, after_interrupt
 
     total = n_seeds * len(dirs)
     progress = contextlib.nullcontext() if quiet else out.status("")
     with contextlib.ExitStack() as stack:
         # unbuffered: a write that fails (a full disk) leaves nothing for close() to retry
-        files = [stack.enter_context((d / "summaries.jsonl").open("wb", buffering=0)) for d in dirs]
-        kept = _Kept(dirs, files, interrupt)
+        files = [stack.enter_context((d / "summaries.jsonl").open("ab", buffering=0)) for d in dirs]
+        kept = _Kept(dirs, files, interrupt, before)
         stack.callback(kept.say_cut)
         status = stack.enter_context(progress)
         # closed on the way out, whatever ends it: the runs not started are cancelled at once
@@ -930,11 +1089,18 @@ class _Kept:
     report counts (not the mission's outcome: said, by seed; with ``--keep-runs`` each
     directory is whole, its summary ``interrupted``)."""
 
-    def __init__(self, dirs: list[Path], files: list[Any], interrupt: _Interrupt) -> None:
+    def __init__(
+        self,
+        dirs: list[Path],
+        files: list[Any],
+        interrupt: _Interrupt,
+        before: list[list[dict[str, Any]]],
+    ) -> None:
         self.dirs, self.files, self.interrupt = dirs, files, interrupt
-        self.runs: list[list[dict[str, Any]]] = [[] for _ in dirs]
+        self.runs: list[list[dict[str, Any]]] = [list(runs) for runs in before]
         self.cut: list[str] = []  # "seed N", or "variant-V seed N" when there are variants
-        self.done = self.bad = 0
+        self.done = sum(map(len, before))
+        self.bad = sum(r["outcome"] != "success" for runs in before for r in runs)
 
     def record(self, variant: int, summary: dict[str, Any]) -> None:
         if summary["outcome"] == "interrupted":

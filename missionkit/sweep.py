@@ -19,7 +19,7 @@ import os
 import signal
 import statistics
 import threading
-from collections.abc import Callable, Generator, Iterable, Iterator, Sequence
+from collections.abc import Callable, Collection, Generator, Iterable, Iterator, Sequence
 from concurrent.futures import Future, ProcessPoolExecutor
 from concurrent.futures.process import BrokenProcessPool
 from pathlib import Path
@@ -69,19 +69,23 @@ def run_seed(
     directory is ``runs_dir/seed-N`` (:func:`run_dir`), else it has none (FileExistsError
     if it exists: a run is never written over another)."""
     seed = check_seed(seed)
-    (out,) = _free_dirs([runs_dir], [seed])
+    (out,) = _free_dirs([runs_dir], [[seed]])
     return _summary(_load(path, overrides), seed, out)
 
 
-def _free_dirs(runs_dirs: Sequence[str | Path | None], seeds: Sequence[int]) -> list[Path | None]:
-    """The variants' ``runs_dirs`` as paths, once none of the runs' directories exists and
-    no two variants share one: a run directory already there would make each run a crash
-    of its own, counted as a mission that failed (FileExistsError, ValueError)."""
+def _free_dirs(
+    runs_dirs: Sequence[str | Path | None], seeds: Sequence[Iterable[int]]
+) -> list[Path | None]:
+    """The variants' ``runs_dirs`` as paths, once none of the directories of the runs each
+    is to make (of its ``seeds``) exists and no two variants share one: a run directory
+    already there would make each run a crash of its own, counted as a mission that failed
+    (FileExistsError, ValueError)."""
     dirs = [None if d is None else Path(d) for d in runs_dirs]
     given = [d for d in dirs if d is not None]
     if len(set(given)) < len(given):
         raise ValueError("two variants share a runs directory: their runs would be named alike")
-    taken = [p for d in given for s in seeds if (p := run_dir(d, s)).exists()]
+    pairs = zip(dirs, seeds, strict=True)
+    taken = [p for d, ss in pairs if d is not None for s in ss if (p := run_dir(d, s)).exists()]
     if taken:
         more = f" (and {plural(len(taken) - 1, 'other')})" if len(taken) > 1 else ""
         raise FileExistsError(
@@ -177,11 +181,13 @@ def iter_grid(
     runs_dirs: Sequence[str | Path | None] | None = None,
     backend: str = "process",
     address: str | None = None,
+    done: Sequence[Collection[int]] | None = None,
 ) -> Generator[tuple[int, dict[str, Any]], None, None]:
     """(variant, summary) of one run per seed of each variant (a list of overrides), as
     :func:`iter_sweep` runs one: seed by seed, the variants of a seed one after the other,
     on one pool, so that a sweep cut short has run the variants on the same seeds and they
-    compare seed for seed. ``runs_dirs``: where each variant keeps its run directories.
+    compare seed for seed. ``runs_dirs``: where each variant keeps its run directories;
+    ``done``: each variant's seeds not to run (a sweep resumed has their summaries).
     Every variant is loaded before any run starts, and the runs are of those missions: an
     edit of the file meanwhile changes none of them."""
     if backend not in BACKENDS:
@@ -193,9 +199,13 @@ def iter_grid(
     given = list(runs_dirs) if runs_dirs is not None else [None] * len(sets)
     if len(given) != len(sets):
         raise ValueError(f"{len(sets)} variants, but {len(given)} run directories")
-    dirs = _free_dirs(given, seeds)
+    skip = [set(d) for d in done] if done is not None else [set() for _ in sets]
+    if len(skip) != len(sets):
+        raise ValueError(f"{len(sets)} variants, but {len(skip)} sets of seeds done")
+    to_run = [[s for s in seeds if s not in skip[v]] for v in range(len(sets))]
+    dirs = _free_dirs(given, to_run)
     loaded = [_load(path, v) for v in sets]
-    jobs = [_Job(v, s, dirs[v]) for s in seeds for v in range(len(sets))]
+    jobs = [_Job(v, s, dirs[v]) for s in seeds for v in range(len(sets)) if s not in skip[v]]
     if backend == "ray":
         results = _on_ray(loaded, jobs, workers, address)
     elif workers <= 1:

@@ -531,7 +531,7 @@ def test_a_sweep_keeps_no_runs_unless_asked(write_mission: Any, tmp_path: Path) 
     out = tmp_path / "sweep"
     code, output = invoke("sweep", write_mission(SHORT), "--seeds", "0", "--out", out, "--quiet")
     assert code == 0, output
-    assert sorted(p.name for p in out.iterdir()) == ["report.json", "summaries.jsonl"]
+    assert sorted(p.name for p in out.iterdir()) == ["report.json", "summaries.jsonl", "sweep.json"]
     code, shown = invoke("plot", out)
     assert code == 2 and "`sweep --keep-runs` keeps each run" in shown
 
@@ -665,7 +665,7 @@ def test_a_sweep_of_variants_is_a_sweep_per_variant_side_by_side(
     code, output = invoke("sweep", path, *args)
     assert code == 1, output  # the variants that wait for the convergence fail
     names = [f"variant-{i}" for i in range(1, 5)]
-    assert sorted(p.name for p in out.iterdir()) == ["report.json", *names]
+    assert sorted(p.name for p in out.iterdir()) == ["report.json", "sweep.json", *names]
     doc = json.loads((out / "report.json").read_text())
     ends, holds = ["{duration: 3}", CONVERGED], ["1.5", "1"]
     assert doc["vary"] == {"tasks.0.until.0": ends, "tasks.1.until.0.duration": holds}
@@ -800,3 +800,67 @@ def test_a_sweep_of_variants_stopped_before_a_run_ended_says_so(tmp_path: Path) 
     text = " ".join(shown.split())
     assert "m: 2 variants, 0 seeds (interrupted)" in text
     assert "variant-2 (B) against variant-1 (A): no runs to compare" in text
+
+
+def test_a_sweep_stopped_dead_goes_on_with_resume_as_if_run_whole(
+    write_mission: Any, tmp_path: Path
+) -> None:
+    """A sweep killed (a lost machine, SIGKILL: no report, a line cut short, a run's
+    directory half written) goes on with --resume: the seeds it has are not run again,
+    and the summaries and the report are those of the sweep run whole."""
+    path = write_mission(SHORT)
+    whole, out = tmp_path / "whole", tmp_path / "cut"
+    for d in (whole, out):
+        code, output = invoke("sweep", path, "--seeds", "0-5", "--out", d, "--quiet", "--keep-runs")
+        assert code == 0, output
+    runs = (out / "summaries.jsonl").read_text().splitlines(keepends=True)
+    (out / "summaries.jsonl").write_text("".join(runs[:3]) + runs[3][:40])  # killed writing
+    (out / "report.json").unlink()
+    for seed in (3, 4, 5):  # 3 was being written, its run ended; 4 and 5 had not ended
+        (out / "runs" / f"seed-{seed}" / "summary.json").unlink()
+    first_runs = {
+        s: (out / "runs" / f"seed-{s}" / "summary.json").stat().st_mtime_ns for s in (0, 1, 2)
+    }
+    code, output = invoke(
+        "sweep", path, "--seeds", "0-7", "--out", out, "--resume", "--keep-runs", "--format", "json"
+    )
+    assert code == 0, output
+    assert "going on with" in output and "3 of 8 runs done, 5 to run" in output
+    got = lines(out / "summaries.jsonl")
+    assert [r["seed"] for r in got] == list(range(8))
+    expected = lines(whole / "summaries.jsonl") + [run_seed(str(path), s) for s in (6, 7)]
+    assert [without_wall_times(r) for r in got] == [without_wall_times(r) for r in expected]
+    for s, mtime in first_runs.items():  # not run again
+        assert (out / "runs" / f"seed-{s}" / "summary.json").stat().st_mtime_ns == mtime
+    for s in (3, 4, 5):  # run again; the directories cut short kept aside, not written over
+        assert (out / "runs" / f"seed-{s}" / "summary.json").is_file()
+        assert (out / "runs" / f"seed-{s}.cut" / "telemetry.csv").is_file()
+    report = json.loads((out / "report.json").read_text())
+    assert report["seeds"] == list(range(8)) and report["interrupted"] is False
+    assert report["report"]["missions that succeed"] == share(8, 8)
+
+
+def test_resume_goes_on_only_with_the_same_sweep(write_mission: Any, tmp_path: Path) -> None:
+    path = write_mission(SHORT)
+    out = tmp_path / "s"
+    code, output = invoke("sweep", path, "--seeds", "0-1", "--out", out, "--quiet")
+    assert code == 0, output
+    code, output = invoke("sweep", path, "--seeds", "0-1", "--out", out)
+    assert code == 2 and "already exists" in output and "--resume goes on with it" in output
+    before = {p.name: p.read_bytes() for p in out.iterdir()}
+    refused = [
+        (["--set", "tasks.1.until.0.duration=2"], "ran another mission: its mission is not"),
+        (["--vary", "tasks.1.until.0.duration=1.5,2"], "ran 1 variant, these options give 2"),
+        (["--seeds", "1-3"], "has runs of seeds --seeds leaves out (0)"),
+    ]
+    for extra, said in refused:
+        code, output = invoke("sweep", path, "--seeds", "0-1", "--out", out, "--resume", *extra)
+        assert code == 2 and f"--resume: {out}" in output and said in output, output
+    assert {p.name: p.read_bytes() for p in out.iterdir()} == before  # nothing touched
+    code, output = invoke("sweep", path, "--resume")
+    assert code == 2 and "--resume: give the directory of the sweep" in output
+    (out / "sweep.json").unlink()
+    code, output = invoke("sweep", path, "--seeds", "0-1", "--out", out, "--resume")
+    assert code == 2 and "has no sweep.json: not a sweep's directory" in output
+    code, output = invoke("sweep", path, "--out", tmp_path / "none", "--resume")
+    assert code == 2 and "is not a directory" in output
