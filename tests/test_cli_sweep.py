@@ -864,3 +864,23 @@ def test_resume_goes_on_only_with_the_same_sweep(write_mission: Any, tmp_path: P
     assert code == 2 and "has no sweep.json: not a sweep's directory" in output
     code, output = invoke("sweep", path, "--out", tmp_path / "none", "--resume")
     assert code == 2 and "is not a directory" in output
+
+
+def test_a_sweep_interrupted_on_the_pool_goes_on_with_resume(
+    write_mission: Any, tmp_path: Path
+) -> None:
+    """Ctrl-C, then the same command with --resume: every seed once, each the run it is."""
+    path = write_mission(SHORT)
+    out = tmp_path / "s"
+    args = [sys.executable, "-m", "missionkit", "sweep", str(path), "--seeds", "0-59"]
+    args += ["--workers", "2", "--out", str(out), "--quiet", "--format", "json"]
+    interrupt(args, out / "summaries.jsonl", 1, signal.SIGINT, limit=120)
+    done = [r["seed"] for r in lines(out / "summaries.jsonl")]
+    assert 2 <= len(done) < 60
+    code, output = invoke(*args[3:], "--resume")
+    assert code == 0, output
+    got = lines(out / "summaries.jsonl")
+    assert [r["seed"] for r in got] == list(range(60))
+    for r in got[len(done) - 1 : len(done) + 1]:  # the last run before, the first after
+        assert without_wall_times(r) == without_wall_times(run_seed(str(path), r["seed"]))
+    assert json.loads((out / "report.json").read_text())["interrupted"] is False
