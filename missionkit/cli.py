@@ -831,7 +831,11 @@ def sweep(
         for d in dirs:
             d.mkdir(exist_ok=True)
         if resume:
-            _resume_in(dirs, before, seeds, keep_runs, quiet)
+            try:
+                _resume_in(dirs, before, seeds, keep_runs, quiet)
+            except OSError as e:
+                print_plain(f"--resume: cannot go on in {target}: {_why(e)}", err)
+                raise typer.Exit(EXIT_INVALID) from None
         pool = workers or os.cpu_count() or 1
         results = iter_grid(
             file,
