@@ -555,7 +555,9 @@ def save_figure(fig: Figure, path: Path) -> Path:
 
 
 def _draw_tank(ax: Axes, mission: dict[str, Any]) -> None:
-    """The tank's wall, and dashed where each repulsion behavior starts acting."""
+    """The tank's wall, and dashed where each repulsion behavior starts acting (where that
+    is inside the tank: one that acts everywhere has no line; the dashes of a circle of
+    radius -1e9 m had not been drawn after half an hour)."""
     from matplotlib.patches import Circle, Rectangle
 
     tank = lookup(mission, "world", "tank")
@@ -572,23 +574,17 @@ def _draw_tank(ax: Axes, mission: dict[str, Any]) -> None:
             radius = float(tank["diameter"]) / 2
             ax.add_patch(Circle((0, 0), radius, fill=False, color="black", lw=1.5))
             for d in insets:
-                ax.add_patch(Circle((0, 0), radius - d, fill=False, ls=":", color="0.5"))
+                if d < radius:
+                    ax.add_patch(Circle((0, 0), radius - d, fill=False, ls=":", color="0.5"))
             ax.set_xlim(-radius * 1.05, radius * 1.05)
             ax.set_ylim(-radius * 1.05, radius * 1.05)
         elif tank.get("shape") == "box":
             hx, hy = float(tank["length"]) / 2, float(tank["width"]) / 2  # x is up here
             ax.add_patch(Rectangle((-hy, -hx), 2 * hy, 2 * hx, fill=False, color="black", lw=1.5))
             for d in insets:
-                ax.add_patch(
-                    Rectangle(
-                        (-hy + d, -hx + d),
-                        2 * (hy - d),
-                        2 * (hx - d),
-                        fill=False,
-                        ls=":",
-                        color="0.5",
-                    )
-                )
+                if d < min(hx, hy):
+                    inner = (-hy + d, -hx + d), 2 * (hy - d), 2 * (hx - d)
+                    ax.add_patch(Rectangle(*inner, fill=False, ls=":", color="0.5"))
             ax.set_xlim(-hy * 1.05, hy * 1.05)
             ax.set_ylim(-hx * 1.05, hx * 1.05)
     except (KeyError, TypeError, ValueError):

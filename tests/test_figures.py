@@ -327,6 +327,29 @@ def test_a_box_tank_is_drawn_as_its_rectangle(run_dir: Path) -> None:
     assert widths == pytest.approx([4.0 - 1.2, 4.0]) and heights == pytest.approx([6.0 - 1.2, 6.0])
 
 
+@pytest.mark.parametrize(
+    "tank",
+    [
+        {"shape": "cylinder", "diameter": 4.0, "depth": 2.0},
+        {"shape": "box", "length": 6.0, "width": 4.0, "depth": 2.0},
+    ],
+)
+def test_a_repulsion_that_acts_everywhere_draws_no_line_of_where_it_starts(
+    run_dir: Path, tank: dict[str, Any]
+) -> None:
+    """Its line was a circle of radius 2 - 1e9 m, whose dashes had not been drawn after
+    half an hour (found by fuzzing the missions' fields)."""
+    run = RunData.read(run_dir)
+    run.mission["world"]["tank"] = tank
+    run.mission["behaviors"]["wall_avoidance"]["influence_distance"] = 1e9
+    (tank_patch,) = trajectory_figure(run).axes[0].patches
+    assert tank_patch.get_linestyle() == "solid"
+    run.mission["behaviors"]["wall_avoidance"]["influence_distance"] = 2.0  # the center only
+    assert len(trajectory_figure(run).axes[0].patches) == 1
+    run.mission["behaviors"]["wall_avoidance"]["influence_distance"] = 1.9
+    assert len(trajectory_figure(run).axes[0].patches) == 2
+
+
 def test_a_vehicle_that_changes_depth_gets_its_depths_below(run_dir: Path) -> None:
     run = RunData.read(run_dir)
     assert len(trajectory_figure(run).axes) == 1  # URIS holds its depth
