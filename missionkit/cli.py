@@ -1525,9 +1525,11 @@ def _not_found(directory: Path, name: str, kind: str) -> str:
     if not directory.exists():
         return f"{directory}: does not exist"
     if (directory / "summaries.jsonl").exists() and not (directory / "report.json").exists():
+        top = next((d for d in (directory, directory.parent) if (d / SWEEP_RECORD).is_file()), None)
+        again = f"; `sweep FILE --out {top} --resume`, with its options, goes on with it"
         return (
             f"{directory}: a sweep with no report.json yet (running, or stopped before "
-            "writing it): its runs so far are in summaries.jsonl"
+            f"writing it): its runs so far are in summaries.jsonl{again if top else ''}"
         )
     if (directory / "telemetry.csv").exists() and not (directory / "summary.json").exists():
         return (

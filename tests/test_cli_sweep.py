@@ -816,6 +816,8 @@ def test_a_sweep_stopped_dead_goes_on_with_resume_as_if_run_whole(
     runs = (out / "summaries.jsonl").read_text().splitlines(keepends=True)
     (out / "summaries.jsonl").write_text("".join(runs[:3]) + runs[3][:40])  # killed writing
     (out / "report.json").unlink()
+    code, shown = invoke("show", out)
+    assert code == 2 and f"`sweep FILE --out {out} --resume`, with its options" in shown
     for seed in (3, 4, 5):  # 3 was being written, its run ended; 4 and 5 had not ended
         (out / "runs" / f"seed-{seed}" / "summary.json").unlink()
     first_runs = {
