@@ -12,6 +12,7 @@ import contextlib
 import io
 import itertools
 import json
+import logging
 import os
 import shlex
 import sys
@@ -179,6 +180,22 @@ def print_plain(line: str, console: _Console = out) -> None:
         print(line, file=console.file, flush=True)
     except OSError as e:
         console.on_write_error(e)
+
+
+class _LibraryWarning(logging.Handler):
+    """missionkit's log records (a learner that diverged) as this CLI's warnings: Python's
+    last-resort handler wrote them raw to stderr, ``--quiet`` or not."""
+
+    def emit(self, record: logging.LogRecord) -> None:
+        print_plain(f"warning: {record.getMessage()}", err)
+
+
+def _library_warnings(quiet: bool) -> None:
+    """Show the library's warnings as the command's own, or none with ``--quiet`` (a
+    sweep's pool workers, forked, inherit this)."""
+    logger = logging.getLogger("missionkit")
+    logger.handlers[:] = [logging.NullHandler() if quiet else _LibraryWarning(logging.WARNING)]
+    logger.propagate = False
 
 
 @app.command()
@@ -450,6 +467,7 @@ def run(
     loaded = _load_or_exit(file, overrides, trained)
     for d in () if quiet else loaded.warnings:  # it runs all the same
         print_plain(d.format(), err)
+    _library_warnings(quiet)
     from missionkit.runner import EXIT_CODES, MissionRun, RunOptions, WeightsError
 
     if weights is not None and not weights.is_dir():
@@ -799,6 +817,7 @@ def sweep(
     loaded = _load_or_exit(file, base)
     for d in () if quiet else loaded.warnings:  # it runs all the same
         print_plain(d.format(), err)
+    _library_warnings(quiet)
     variants = grid_variants(base, axes)  # no field varied: the one, as given
     each = [loaded] if not axes else []
     for v in variants if axes else ():  # each loaded now, so that a bad one exits 2 at once

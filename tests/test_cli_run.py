@@ -1229,3 +1229,16 @@ def test_weights_of_another_vehicle_are_said(write_mission: Any, tmp_path: Path)
     same = cli.invoke(app, ["run", str(write_mission(tasks, file="same.yaml")), "--out",
                             str(tmp_path / "c"), "--weights", str(first)])  # fmt: skip
     assert same.exit_code == 0 and "warning" not in same.stderr
+
+
+def test_a_learner_that_diverges_is_a_warning_that_quiet_silences(tmp_path: Path) -> None:
+    """The learner's log line went out raw through Python's last-resort handler, --quiet
+    or not (a sweep's workers too)."""
+    diverging = "behaviors.target_following.dofs.x.reward.regions.0.reward=1e9"
+    mission = ROOT / "missions" / "uris_wall.yaml"
+    code, output = invoke("run", mission, "--set", diverging, "--out", tmp_path / "a")
+    assert code == 0, output
+    assert "\nwarning: SONQL diverged: sweep " in output
+    code, output = invoke("run", mission, "--set", diverging, "--out", tmp_path / "b", "--quiet")
+    assert (code, output) == (0, "")
+    assert "diverged" in (tmp_path / "b" / "summary.json").read_text()  # said there all the same
