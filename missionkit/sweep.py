@@ -715,6 +715,10 @@ def report(runs: Iterable[dict[str, Any]], focus: str | None = None) -> list[tup
     restarted = sorted(r["seed"] for r in runs if r.get("restarts"))
     if restarted:  # their learning was done again: the counts below are of the new learners
         rows.append(("runs restarted (on_failure: restart_from)", _seeds(restarted)))
+    for ref in _refs(runs):  # each said by its run, and in no count below: said here
+        diverged = sorted(r["seed"] for r in runs if r["learning"].get(ref, {}).get("divergences"))
+        if diverged:
+            rows.append((f"{ref}: diverged (weights restored, learning stopped)", _seeds(diverged)))
     for ref in _refs(runs):
         conv = _converged(runs, ref)
         within = share(*c[f"{ref}: within {WITHIN_ITERATIONS} iterations"])

@@ -491,3 +491,17 @@ def test_the_speed_of_runs_that_learn_nothing_is_not_said_to_be_with_learning_on
     assert rows["real-time factor"] == "median 800x"
     assert "real-time factor (learning on)" not in rows
     assert brief(runs, "follow")["real-time factor"] == "800x"
+
+
+def test_the_report_names_the_runs_whose_learner_diverged() -> None:
+    """Each run said it (an event, its summary), the sweep's report did not: the counts
+    went on as if the learner had learnt."""
+    from pathlib import Path
+
+    mission = str(Path(__file__).resolve().parents[1] / "missions" / "uris_wall.yaml")
+    diverging = ["behaviors.target_following.dofs.x.reward.regions.0.reward=1e9"]
+    sound = run_seed(mission, 2)
+    rows = dict(report([*(run_seed(mission, seed, diverging) for seed in (0, 1)), sound]))
+    assert rows["target_following.x: diverged (weights restored, learning stopped)"] == "2 (0, 1)"
+    assert not any("yaw: diverged" in row for row in rows)
+    assert not any("diverged" in row for row in dict(report([sound])))
