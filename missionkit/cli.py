@@ -644,6 +644,29 @@ def _resumable(out_dir: Path | None, record: dict[str, Any]) -> Path:
     return out_dir
 
 
+@contextlib.contextmanager
+def _sweep_lock(target: Path, resume: bool) -> Iterator[None]:
+    """An exclusive lock on the sweep's directory while it runs, so that ``--resume`` does
+    not go on with a sweep that is still going (both would write its files). Exit 2 if
+    another process holds it; no lock where the system has none to give (not POSIX)."""
+    try:
+        import fcntl
+    except ImportError:  # Windows
+        yield
+        return
+    fd = os.open(target, os.O_RDONLY)
+    try:
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            how = "--resume" if resume else "--out"
+            print_plain(f"{how}: {target} is being swept by another process", err)
+            raise typer.Exit(EXIT_INVALID) from None
+        yield
+    finally:
+        os.close(fd)
+
+
 def _runs_before(directory: Path, seeds: list[int]) -> list[dict[str, Any]]:
     """The summaries a sweep resumed has in ``directory`` (exit 2 if one is of a seed
     ``--seeds`` leaves out: the report would count runs the options do not name)."""
@@ -841,64 +864,69 @@ def sweep(
         target = top = _resumable(out_dir, record)
     else:
         target, top = _claim_out(out_dir, f"{loaded.mission.name}-sweep", "sweep")
-    dirs = [target] if not axes else [target / f"variant-{i + 1}" for i in range(len(variants))]
-    before = [_runs_before(d, seeds) for d in dirs] if resume else [[] for _ in dirs]
-    interrupt = _Interrupt()
-    with _on_signals(interrupt):
-        if not resume:
-            _write_record(target, record)
-        for d in dirs:
-            d.mkdir(exist_ok=True)
-        if resume:
+    with _sweep_lock(target, resume):  # held to the end: one sweep at a time in it
+        dirs = [target] if not axes else [target / f"variant-{i + 1}" for i in range(len(variants))]
+        before = [_runs_before(d, seeds) for d in dirs] if resume else [[] for _ in dirs]
+        interrupt = _Interrupt()
+        with _on_signals(interrupt):
+            if not resume:
+                _write_record(target, record)
+            for d in dirs:
+                d.mkdir(exist_ok=True)
+            if resume:
+                try:
+                    _resume_in(dirs, before, seeds, keep_runs, quiet)
+                except OSError as e:
+                    print_plain(f"--resume: cannot go on in {target}: {_why(e)}", err)
+                    raise typer.Exit(EXIT_INVALID) from None
+            pool = workers or os.cpu_count() or 1
+            results = iter_grid(
+                file,
+                seeds,
+                [v.overrides for v in variants],
+                pool,
+                [d / "runs" if keep_runs else None for d in dirs],
+                backend.value,
+                address,
+                [[r["seed"] for r in runs] for runs in before],
+            )
             try:
-                _resume_in(dirs, before, seeds, keep_runs, quiet)
-            except OSError as e:
-                print_plain(f"--resume: cannot go on in {target}: {_why(e)}", err)
+                runs, stopped = _sweep_into(dirs, results, len(seeds), quiet, interrupt, before)
+            except BackendUnavailable as e:  # before any run (Ray missing, no cluster): none kept
+                if not resume:  # else the files hold the runs before
+                    for d in dirs:
+                        (d / "summaries.jsonl").unlink(missing_ok=True)
+                    (target / SWEEP_RECORD).unlink(missing_ok=True)
+                    for d in dirs:
+                        _unclaim(d, top)
+                print_plain(f"--backend {backend.value}: {e}", err)
                 raise typer.Exit(EXIT_INVALID) from None
-        pool = workers or os.cpu_count() or 1
-        results = iter_grid(
-            file,
-            seeds,
-            [v.overrides for v in variants],
-            pool,
-            [d / "runs" if keep_runs else None for d in dirs],
-            backend.value,
-            address,
-            [[r["seed"] for r in runs] for runs in before],
-        )
-        try:
-            runs, stopped = _sweep_into(dirs, results, len(seeds), quiet, interrupt, before)
-        except BackendUnavailable as e:  # before any run (Ray missing, no cluster): none kept
-            if not resume:  # else the files hold the runs before
-                for d in dirs:
-                    (d / "summaries.jsonl").unlink(missing_ok=True)
-                (target / SWEEP_RECORD).unlink(missing_ok=True)
-                for d in dirs:
-                    _unclaim(d, top)
-            print_plain(f"--backend {backend.value}: {e}", err)
-            raise typer.Exit(EXIT_INVALID) from None
-        position = {s: i for i, s in enumerate(seeds)}
-        for variant_runs in runs:  # the runs before, then the new ones: in seed order
-            variant_runs.sort(key=lambda r: position[r["seed"]])
-        interrupt.disarm()  # the runs are over: another signal does not cut their report short
-        what = {
-            "mission": loaded.mission.name,
-            "file": file,
-            "overrides": base,
-            "vary": {p: list(vs) for p, vs in axes.items()},
-        }
-        what |= {"backend": backend.value, "focus": focus, "interrupted": stopped == INTERRUPTED}
-        what["stopped"] = stopped
-        doc, written = _write_reports(what, variants, dirs, runs)
-        if output_format is Format.json:
-            print_plain(json.dumps(doc, indent=1))
-        else:
-            (_print_grid if axes else _print_sweep)(doc, target)
-    if stopped == INTERRUPTED:
-        raise typer.Exit(130)
-    every = [r for variant in runs for r in variant]
-    ok = stopped is None and written and all(r["outcome"] == "success" for r in every)
-    raise typer.Exit(0 if ok and not (strict and any(map(unmet, every))) else 1)
+            position = {s: i for i, s in enumerate(seeds)}
+            for variant_runs in runs:  # the runs before, then the new ones: in seed order
+                variant_runs.sort(key=lambda r: position[r["seed"]])
+            interrupt.disarm()  # the runs are over: another signal does not cut their report short
+            what = {
+                "mission": loaded.mission.name,
+                "file": file,
+                "overrides": base,
+                "vary": {p: list(vs) for p, vs in axes.items()},
+            }
+            what |= {
+                "backend": backend.value,
+                "focus": focus,
+                "interrupted": stopped == INTERRUPTED,
+            }
+            what["stopped"] = stopped
+            doc, written = _write_reports(what, variants, dirs, runs)
+            if output_format is Format.json:
+                print_plain(json.dumps(doc, indent=1))
+            else:
+                (_print_grid if axes else _print_sweep)(doc, target)
+        if stopped == INTERRUPTED:
+            raise typer.Exit(130)
+        every = [r for variant in runs for r in variant]
+        ok = stopped is None and written and all(r["outcome"] == "success" for r in every)
+        raise typer.Exit(0 if ok and not (strict and any(map(unmet, every))) else 1)
 
 
 def _sweep_options(

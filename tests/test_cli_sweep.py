@@ -859,6 +859,16 @@ def test_resume_goes_on_only_with_the_same_sweep(write_mission: Any, tmp_path: P
         code, output = invoke("sweep", path, "--seeds", "0-1", "--out", out, "--resume", *extra)
         assert code == 2 and f"--resume: {out}" in output and said in output, output
     assert {p.name: p.read_bytes() for p in out.iterdir()} == before  # nothing touched
+    import fcntl
+
+    fd = os.open(out, os.O_RDONLY)  # as a sweep still going in it holds it
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        code, output = invoke("sweep", path, "--seeds", "0-2", "--out", out, "--resume")
+        assert code == 2 and f"--resume: {out} is being swept by another process" in output
+    finally:
+        os.close(fd)
+    assert {p.name: p.read_bytes() for p in out.iterdir()} == before
     code, output = invoke("sweep", path, "--resume")
     assert code == 2 and "--resume: give the directory of the sweep" in output
     (out / "sweep.json").unlink()
