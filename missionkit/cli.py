@@ -840,7 +840,8 @@ def sweep(
     loaded = _load_or_exit(file, base)
     for d in () if quiet else loaded.warnings:  # it runs all the same
         print_plain(d.format(), err)
-    _library_warnings(quiet)
+    # a run's warning names no seed, over the progress line: the report names the runs
+    _library_warnings(quiet=True)
     variants = grid_variants(base, axes)  # no field varied: the one, as given
     each = [loaded] if not axes else []
     for v in variants if axes else ():  # each loaded now, so that a bad one exits 2 at once

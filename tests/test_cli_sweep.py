@@ -896,3 +896,16 @@ def test_a_sweep_interrupted_on_the_pool_goes_on_with_resume(
     for r in got[len(done) - 1 : len(done) + 1]:  # the last run before, the first after
         assert without_wall_times(r) == without_wall_times(run_seed(str(path), r["seed"]))
     assert json.loads((out / "report.json").read_text())["interrupted"] is False
+
+
+def test_a_sweep_names_the_runs_whose_learner_diverged_in_its_report_only(tmp_path: Path) -> None:
+    """Each worker's warning went out raw, naming no seed, over the progress line."""
+    mission = Path(__file__).resolve().parents[1] / "missions" / "uris_wall.yaml"
+    diverging = "behaviors.target_following.dofs.x.reward.regions.0.reward=1e9"
+    args = [sys.executable, "-m", "missionkit", "sweep", str(mission), "--seeds", "0-1"]
+    args += ["--workers", "2", "--out", str(tmp_path / "s"), "--set", diverging]
+    done = subprocess.run(args, capture_output=True, text=True, timeout=300, check=False)
+    output = done.stdout + done.stderr
+    assert done.returncode == 0, output
+    assert "warning" not in output and "Traceback" not in output
+    assert "target_following.x: diverged (weights restored, learning stopped)" in output
