@@ -592,7 +592,22 @@ def _sweep_record(
         {"overrides": v.overrides, "mission_sha256": fingerprint(m)}
         for v, m in zip(variants, each, strict=True)
     ]
-    return {"mission": mission, "file": file, "variants": shown}
+    return {"mission": mission, "file": file, "variants": shown, "code_sha256": _code_sha256()}
+
+
+def _code_sha256() -> str:
+    """A fingerprint of the missionkit that runs (its modules and built-in profiles): a
+    sweep resumed by another would count runs of two programs as one sweep's."""
+    import hashlib
+
+    import missionkit
+
+    root = Path(missionkit.__file__).parent
+    digest = hashlib.sha256()
+    for path in sorted(p for p in root.rglob("*") if p.suffix in (".py", ".yaml")):
+        digest.update(f"{path.relative_to(root).as_posix()}\0".encode())
+        digest.update(path.read_bytes())
+    return digest.hexdigest()
 
 
 def _write_record(target: Path, record: dict[str, Any]) -> None:
@@ -632,6 +647,11 @@ def _resumable(out_dir: Path | None, record: dict[str, Any]) -> Path:
         refuse(
             f"{out_dir} ran {plural(len(ran), 'variant')}, these options give "
             f"{len(record['variants'])} (its --vary: as it was given)"
+        )
+    if was.get("code_sha256") != record["code_sha256"]:
+        refuse(
+            f"{out_dir} was swept by another missionkit (its code has changed since): the "
+            "runs would not be of one program; start a new sweep"
         )
     for i, (old, new) in enumerate(zip(ran, record["variants"], strict=True)):
         if old.get("mission_sha256") != new["mission_sha256"]:
@@ -824,7 +844,7 @@ def sweep(
             help="Go on with the sweep in --out DIR (stopped by Ctrl-C, a worker that died, "
             "a machine lost): run only the seeds it has no summary of, keep the others, "
             "and report them all; the mission, --set and --vary must give the missions it "
-            "ran, --seeds may add seeds.",
+            "ran, with the same missionkit; --seeds may add seeds.",
         ),
     ] = False,
 ) -> None:

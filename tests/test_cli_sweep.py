@@ -869,6 +869,10 @@ def test_resume_goes_on_only_with_the_same_sweep(write_mission: Any, tmp_path: P
     finally:
         os.close(fd)
     assert {p.name: p.read_bytes() for p in out.iterdir()} == before
+    record = json.loads((out / "sweep.json").read_text())
+    (out / "sweep.json").write_text(json.dumps(record | {"code_sha256": "0" * 64}))
+    code, output = invoke("sweep", path, "--seeds", "0-2", "--out", out, "--resume")
+    assert code == 2 and "was swept by another missionkit (its code has changed" in output
     code, output = invoke("sweep", path, "--resume")
     assert code == 2 and "--resume: give the directory of the sweep" in output
     (out / "sweep.json").unlink()
