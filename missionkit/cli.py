@@ -31,7 +31,7 @@ from missionkit.mission.errors import Diagnostic, MissionInvalid
 if TYPE_CHECKING:
     from pydantic import BaseModel
 
-    from missionkit.mission.loader import Override
+    from missionkit.mission.loader import LoadedMission, Override
 
 #: Invalid input: a bad file, a bad option (click's usage-error code too).
 EXIT_INVALID = 2
@@ -577,19 +577,20 @@ SWEEP_RECORD = "sweep.json"
 
 
 def _sweep_record(
-    mission: str, file: str, variants: list[Variant], each: list[Any]
+    mission: str, file: str, variants: list[Variant], each: list[LoadedMission]
 ) -> dict[str, Any]:
     """What a sweep runs: each variant's overrides and the fingerprint of the mission they
     give (the resolved mission and its vehicle file, of which with the seed a run is a
     pure function)."""
     import hashlib
 
-    def fingerprint(loaded: Any) -> str:
-        text = loaded.text + "\0" + (loaded.profile_text or "")
-        return hashlib.sha256(text.encode("utf-8")).hexdigest()
-
     shown = [
-        {"overrides": v.overrides, "mission_sha256": fingerprint(m)}
+        {
+            "overrides": v.overrides,
+            "mission_sha256": hashlib.sha256(
+                f"{m.text}\0{m.profile_text or ''}".encode()
+            ).hexdigest(),
+        }
         for v, m in zip(variants, each, strict=True)
     ]
     return {"mission": mission, "file": file, "variants": shown, "code_sha256": _code_sha256()}
