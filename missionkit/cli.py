@@ -584,6 +584,8 @@ def _sweep_record(
     pure function)."""
     import hashlib
 
+    from missionkit.behaviors.registry import spec_type_name
+
     shown = [
         {
             "overrides": v.overrides,
@@ -593,21 +595,37 @@ def _sweep_record(
         }
         for v, m in zip(variants, each, strict=True)
     ]
-    return {"mission": mission, "file": file, "variants": shown, "code_sha256": _code_sha256()}
+    types = {spec_type_name(type(s)) for m in each for s in m.mission.behaviors.values()}
+    return {
+        "mission": mission,
+        "file": file,
+        "variants": shown,
+        "code_sha256": _code_sha256(types),
+    }
 
 
-def _code_sha256() -> str:
-    """A fingerprint of the missionkit that runs (its modules and built-in profiles): a
-    sweep resumed by another would count runs of two programs as one sweep's."""
+def _code_sha256(behavior_types: Collection[str] = ()) -> str:
+    """A fingerprint of the code that runs: missionkit's modules and built-in profiles, and
+    the package of each plug-in (or registered) behavior class of ``behavior_types``. A
+    sweep resumed by other code would count runs of two programs as one sweep's."""
     import hashlib
 
     import missionkit
+    from missionkit.behaviors.registry import BUILTIN_CLASSES, behavior_class
 
-    root = Path(missionkit.__file__).parent
+    roots = [Path(missionkit.__file__).parent]
+    for name in sorted(set(behavior_types) - set(BUILTIN_CLASSES)):
+        top = sys.modules.get(behavior_class(name).__module__.partition(".")[0])
+        file = getattr(top, "__file__", None)
+        if file is not None:  # (a class defined in an interactive session has none)
+            root = Path(file)
+            roots.append(root.parent if root.name == "__init__.py" else root)
     digest = hashlib.sha256()
-    for path in sorted(p for p in root.rglob("*") if p.suffix in (".py", ".yaml")):
-        digest.update(f"{path.relative_to(root).as_posix()}\0".encode())
-        digest.update(path.read_bytes())
+    for root in dict.fromkeys(roots):
+        files = [root] if root.is_file() else root.rglob("*")
+        for path in sorted(p for p in files if p.suffix in (".py", ".yaml")):
+            digest.update(f"{path.relative_to(root.parent).as_posix()}\0".encode())
+            digest.update(path.read_bytes())
     return digest.hexdigest()
 
 
@@ -651,8 +669,9 @@ def _resumable(out_dir: Path | None, record: dict[str, Any]) -> Path:
         )
     if was.get("code_sha256") != record["code_sha256"]:
         refuse(
-            f"{out_dir} was swept by another missionkit (its code has changed since): the "
-            "runs would not be of one program; start a new sweep"
+            f"{out_dir} was swept by other code (missionkit's, or a behavior plug-in's the "
+            "mission uses, has changed since): the runs would not be of one program; start "
+            "a new sweep"
         )
     for i, (old, new) in enumerate(zip(ran, record["variants"], strict=True)):
         if old.get("mission_sha256") != new["mission_sha256"]:

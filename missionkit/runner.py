@@ -288,6 +288,7 @@ class MissionRun:
             wall_normal=self.tank.wall_normal(position),
             teleop=cmd.action if cmd is not None else None,
             dt=self.period,
+            walls=self.tank.walls(position, v.hull_radius),
         )
         return obs, readings
 

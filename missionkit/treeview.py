@@ -34,6 +34,7 @@ def _summary(spec: BaseModel) -> str:
         return (
             f"safety {_num(spec.safety_distance)} m, influence {_num(spec.influence_distance)} m,"
             f" gain {_num(spec.gain)}"
+            + (f", looking {_num(spec.lookahead)} s ahead" if spec.lookahead else "")
         )
     if isinstance(spec, models.RecoveryBehavior):
         when = (

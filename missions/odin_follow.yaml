@@ -28,6 +28,7 @@ behaviors:
     safety_distance: 0.3         # assumption
     influence_distance: 0.8      # assumption
     vertical: true               # the surface and the floor too (ODIN learns heave)
+    lookahead: 0.0               # assumption (as in uris_follow): from the position alone
   tracking:                      # Table I (000): "if target detected: a_i = 1; else a_i = 0"
     type: sonql
     activation: {when: target_seen}

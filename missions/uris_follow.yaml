@@ -32,6 +32,10 @@ behaviors:
     influence_distance: 0.55     # assumption: starts acting 0.55 m from the wall (at 0.45 m
                                  # a vehicle turning at speed along it came within 0.048 m of
                                  # it in 1 of 384 seeds; 0.166 m at 0.55, learning unchanged)
+    lookahead: 0.0               # assumption: the distance from the position alone (the
+                                 # default, 2 s, reads the velocity too; it overrides X more:
+                                 # on held-out 30720-32767 X followed in 2010/2048 with it,
+                                 # 2030 with 1 s, 2035 with 0.5 s, 2039 with 0)
   teleoperation:                 # 000 §IV-B: commands from the operator's HMI (scripted here)
     type: teleoperation
   target_following:              # Table 1 of the 001/002 papers (000 Table II, of the same

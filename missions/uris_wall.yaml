@@ -31,6 +31,7 @@ behaviors:
     type: repulsion
     safety_distance: 0.2         # assumption (as in uris_follow)
     influence_distance: 0.55     # assumption (as in uris_follow)
+    lookahead: 0.0               # assumption (as in uris_follow): from the position alone
   target_following:
     type: sonql
     activation: {when: target_seen}   # Table 1 (001/002)

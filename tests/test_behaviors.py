@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import importlib.metadata
 import math
 import sys
@@ -130,6 +131,31 @@ def test_repulsion_wall_ahead_and_at_the_side() -> None:
     h = math.sqrt(0.5)
     diag = obs(normal=(h, h), wall_distance=0.1)
     vec(Repulsion("w", WALL, URIS).step(diag), [h, 0.0, h])
+
+
+def test_repulsion_with_lookahead_repels_from_where_the_velocity_takes_it() -> None:
+    ahead = WALL.model_copy(update={"lookahead": 1.0})
+    walls = ((0.7, -1.0, 0.0), (3.0, 1.0, 0.0))  # 0.7 m ahead (+x), beyond the 0.6 m reach
+
+    def moving(u: float, v: float = 0.0, psi: float = 0.0) -> Observation:
+        o = obs(eta=(0.0, 0.0, 0.6, psi), nu=(u, v, 0.0, 0.0), wall_distance=0.7)
+        return dataclasses.replace(o, wall_normal=np.array([-1.0, 0.0]), walls=walls)
+
+    here = WALL.model_copy(update={"lookahead": 0.0})
+    assert Repulsion("w", here, URIS).step(moving(0.3)).activation == 0.0  # where it is
+    # at 0.3 m/s toward the wall, in 1 s it is 0.4 m from it: (0.6 - 0.4) / (0.6 - 0.25)
+    r = Repulsion("w", ahead, URIS).step(moving(0.3))
+    assert r.activation == pytest.approx(0.2 / 0.35) and r.action[0] < 0.0  # it backs off
+    assert Repulsion("w", ahead, URIS).step(moving(-0.3)).activation == 0.0  # going away
+    # sliding sideways into it (facing +y, sway v < 0 is toward +x): the slide counts too
+    r = Repulsion("w", ahead, URIS).step(moving(0.0, -0.3, math.pi / 2))
+    assert r.activation == pytest.approx(0.2 / 0.35)
+    # in a corner the wall it will be nearest to is the one repelled from, not the nearest
+    corner = ((0.5, -1.0, 0.0), (0.7, 0.0, -1.0))  # +x 0.5 m away, +y 0.7 m, going +y
+    r = Repulsion("w", ahead, URIS).step(
+        dataclasses.replace(moving(0.4, 0.0, math.pi / 2), walls=corner)
+    )
+    assert r.activation == pytest.approx((0.6 - 0.3) / 0.35) and r.action[0] < 0.0
 
 
 # --------------------------------------------------------------------------- teleop, recovery

@@ -15,6 +15,7 @@ from pathlib import Path
 from typing import Any
 
 import pytest
+from conftest import BASE_MISSION
 from test_cli_run import interrupt, invoke, session_processes
 from typer.testing import CliRunner
 
@@ -872,7 +873,7 @@ def test_resume_goes_on_only_with_the_same_sweep(write_mission: Any, tmp_path: P
     record = json.loads((out / "sweep.json").read_text())
     (out / "sweep.json").write_text(json.dumps(record | {"code_sha256": "0" * 64}))
     code, output = invoke("sweep", path, "--seeds", "0-2", "--out", out, "--resume")
-    assert code == 2 and "was swept by another missionkit (its code has changed" in output
+    assert code == 2 and "was swept by other code (missionkit's" in output
     code, output = invoke("sweep", path, "--resume")
     assert code == 2 and "--resume: give the directory of the sweep" in output
     (out / "sweep.json").unlink()
@@ -880,6 +881,64 @@ def test_resume_goes_on_only_with_the_same_sweep(write_mission: Any, tmp_path: P
     assert code == 2 and "has no sweep.json: not a sweep's directory" in output
     code, output = invoke("sweep", path, "--out", tmp_path / "none", "--resume")
     assert code == 2 and "is not a directory" in output
+
+
+PLUGIN = """\
+from typing import Literal
+
+from pydantic import BaseModel
+
+from missionkit.behaviors.base import Behavior, Observation, Response
+
+
+class SpinSpec(BaseModel):
+    type: Literal["spin"]
+
+
+class Spin(Behavior[SpinSpec]):
+    Spec = SpinSpec
+
+    def step(self, obs: Observation) -> Response:
+        return Response(1.0, self.action({"yaw": RATE}))
+"""
+
+
+def test_resume_is_refused_when_a_plugin_the_mission_uses_has_changed(
+    write_mission: Any, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """The plug-in is code that runs too: a changed one would make other runs."""
+    from missionkit.behaviors import registry
+
+    lib = tmp_path / "lib"  # an installed distribution: its package and its entry point
+    (lib / "mk_spin_plugin").mkdir(parents=True)
+    (lib / "mk_spin_plugin" / "__init__.py").write_text("from mk_spin_plugin.spin import Spin\n")
+    (lib / "mk_spin_plugin" / "spin.py").write_text(PLUGIN.replace("RATE", "0.3"))
+    (lib / "mk_spin_plugin-1.0.dist-info").mkdir()
+    (lib / "mk_spin_plugin-1.0.dist-info" / "METADATA").write_text(
+        "Metadata-Version: 2.1\nName: mk-spin-plugin\nVersion: 1.0\n"
+    )
+    (lib / "mk_spin_plugin-1.0.dist-info" / "entry_points.txt").write_text(
+        f"[{registry.ENTRY_POINT_GROUP}]\nspin = mk_spin_plugin:Spin\n"
+    )
+    monkeypatch.syspath_prepend(str(lib))
+    monkeypatch.setattr(registry, "_discovered", None)
+    for name in ("mk_spin_plugin", "mk_spin_plugin.spin"):
+        monkeypatch.delitem(sys.modules, name, raising=False)  # and again when it ends
+    path = write_mission(
+        [{"name": "spin", "behaviors": ["spinner"], "until": [{"duration": 0.9}]}],
+        behaviors={**BASE_MISSION["behaviors"], "spinner": {"type": "spin"}},
+        priority=[*BASE_MISSION["priority"], "spinner"],
+    )
+    out = tmp_path / "s"
+    args = ["sweep", path, "--seeds", "0-1", "--out", out, "--quiet", "--workers", "1"]
+    code, output = invoke(*args)
+    assert code == 0, output
+    code, output = invoke(*args, "--seeds", "0-2", "--resume")  # the same code: it goes on
+    assert code == 0, output
+    (lib / "mk_spin_plugin" / "spin.py").write_text(PLUGIN.replace("RATE", "0.5"))
+    code, output = invoke(*args, "--seeds", "0-3", "--resume")
+    assert code == 2 and "was swept by other code" in output and "plug-in" in output, output
+    assert [r["seed"] for r in lines(out / "summaries.jsonl")] == [0, 1, 2]
 
 
 def test_a_sweep_interrupted_on_the_pool_goes_on_with_resume(
@@ -911,5 +970,8 @@ def test_a_sweep_names_the_runs_whose_learner_diverged_in_its_report_only(tmp_pa
     done = subprocess.run(args, capture_output=True, text=True, timeout=300, check=False)
     output = done.stdout + done.stderr
     assert done.returncode == 0, output
-    assert "warning" not in output and "Traceback" not in output
+    # the mission's own warning (validate's, with its place), none of the workers'
+    (warned,) = [line for line in output.splitlines() if "warning" in line]
+    assert warned.startswith(f"{mission}:") and "rewards as large as 1e+09" in warned
+    assert "Traceback" not in output
     assert "target_following.x: diverged (weights restored, learning stopped)" in output

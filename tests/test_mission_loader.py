@@ -168,14 +168,32 @@ def test_a_dof_started_from_a_checkpoint_needs_no_learning_task() -> None:
     assert len(load_mission(path, trained={"target_following.yaw"}).warnings) == 1
 
 
-def test_a_dof_learned_first_adapting_or_idle_draws_no_warning() -> None:
+def test_a_dof_learned_first_or_idle_draws_no_warning() -> None:
     path = ROOT / "tests" / "warnings" / "untrained.yaml"
     for changes in (
-        ["tasks.1.adapt=[target_following.x]"],
         ["tasks.0.learn=[target_following.yaw, target_following.x]", "tasks.0.idle=[]"],
         ["tasks.1.idle=[target_following.x]"],
+        [
+            "tasks.0.learn=[target_following.yaw, target_following.x]",
+            "tasks.0.idle=[]",
+            "tasks.1.adapt=[target_following.x]",
+        ],
     ):
         assert load_mission(path, changes).warnings == (), changes
+
+
+def test_a_dof_adapting_before_any_task_learns_it_is_warned_of() -> None:
+    """Adapting never explores: from the initial weights it can only refine a random policy."""
+    path = ROOT / "tests" / "warnings" / "untrained.yaml"
+    (got,) = load_mission(path, ["tasks.1.adapt=[target_following.x]"]).warnings
+    assert got.path == "tasks.1.name"
+    assert "'target_following.x' adapts (without exploring) in task 'follow'" in got.message
+    assert (
+        load_mission(
+            path, ["tasks.1.adapt=[target_following.x]"], trained={"target_following.x"}
+        ).warnings
+        == ()
+    )
 
 
 def test_warnings_wait_for_the_errors() -> None:

@@ -254,6 +254,39 @@ def test_collision_aborts_the_mission(write_mission: Any, tmp_path: Path) -> Non
     assert int(cols["collisions"][-1]) == s["safety"]["collisions"]
 
 
+#: URIS wandering at full speed in a box: turning away from one wall at a corner, it slides
+#: on (it cannot push sideways) into the other; these seeds collide within 13 s without
+#: the repulsion's ``lookahead`` (61 of seeds 0-255 within 300 s; with 2 s, none).
+STROLL_BOX = """\
+name: stroll_box
+vehicle: uris
+world:
+  tank: {shape: box, length: 4.0, width: 3.0, depth: 1.2}
+  hold_depth: 0.6
+  vehicle: {position: [0.0, 0.0, 0.6]}
+  target: {position: [1.0, 0.0, 0.6]}
+behaviors:
+  wall_avoidance: {type: repulsion, safety_distance: 0.2, influence_distance: 0.55}
+  wander: {type: stroll, speed: 1.0, turn_interval: 5.0}
+priority: [wall_avoidance, wander]
+tasks:
+  - {name: wander, until: [{duration: 20}]}
+"""
+
+
+@pytest.mark.parametrize("seed", [3, 59, 77, 182, 221])
+def test_a_repulsion_looking_ahead_keeps_a_sliding_vehicle_out_of_a_box_corner(
+    tmp_path: Path, seed: int
+) -> None:
+    path = tmp_path / "stroll_box.yaml"
+    path.write_text(STROLL_BOX)
+    for lookahead, outcome in ((0.0, "aborted"), (2.0, "success")):
+        loaded = load_mission(path, [f"behaviors.wall_avoidance.lookahead={lookahead}"])
+        s = run_mission(loaded, RunOptions(seed=seed, out=None)).summary
+        assert s["outcome"] == outcome, (lookahead, s["tasks"])
+    assert s["safety"]["min_wall_distance_m"] > 0.1
+
+
 #: The vehicle turned away from the target, spun by the operator: the camera finds the
 #: target again after ~9 s, so a 3 s attempt at it fails a few times first.
 SPIN = {"teleoperate": {"at": 0.0, "duration": 60.0, "action": {"yaw": 0.5}}}

@@ -508,6 +508,17 @@ def test_tank_geometry() -> None:
     assert box.wall_normal([-1.9, 0.0, 0.5]) == pytest.approx([1.0, 0.0])
 
 
+def test_a_box_has_four_walls_and_a_cylinder_one() -> None:
+    box = TankGeometry(BoxTank(shape="box", length=4.0, width=2.0, depth=1.0))
+    walls = box.walls([1.5, -0.6, 0.5], 0.1)  # near the +x and the -y walls: a corner
+    assert [w[0] for w in walls] == pytest.approx([0.4, 3.4, 1.5, 0.3])
+    assert [w[1:] for w in walls] == [(-1.0, 0.0), (1.0, 0.0), (0.0, -1.0), (0.0, 1.0)]
+    assert min(w[0] for w in walls) == pytest.approx(box.wall_distance([1.5, -0.6, 0.5], 0.1))
+    cyl = TankGeometry(URIS_TANK)
+    ((d, nx, ny),) = cyl.walls([0.0, 2.0, 0.6], 0.175)
+    assert d == pytest.approx(0.075) and (nx, ny) == pytest.approx((0.0, -1.0))
+
+
 # --------------------------------------------------------------------------- sensors
 
 

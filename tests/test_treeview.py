@@ -31,6 +31,9 @@ def uris() -> LoadedMission:
     return load_mission(URIS_FOLLOW)
 
 
+LOOK = "behaviors.wall_avoidance.lookahead=1.5"
+
+
 def test_tree_of_uris_follow(uris: LoadedMission) -> None:
     text = render(uris)
     pos = positions(text, ORDER)
@@ -42,6 +45,9 @@ def test_tree_of_uris_follow(uris: LoadedMission) -> None:
         f"dominant: wall_avoidance (repulsion): safety {wall.safety_distance:g} m, "  # type: ignore[union-attr]
         f"influence {wall.influence_distance:g} m" in text  # type: ignore[union-attr]
     )
+    assert "ahead" not in text  # the papers' repulsion: the position alone
+    looking = render(load_mission(URIS_FOLLOW, [LOOK]))
+    assert "influence 0.55 m, gain 1, looking 1.5 s ahead" in looking
     assert "non-dominant: target_recovery (recovery)" in text
     assert "1 - activation of target_following" in text
     for detail in (

@@ -51,7 +51,9 @@ class Observation:
     ``eta``: measured [x, y, z, psi] (tank frame); ``nu``: [u, v, w, r] (body frame);
     ``wall_normal``: unit (2,) vector from the nearest wall into the tank (tank frame);
     ``teleop``: the active operator command (DOF -> normalized action) or None;
-    ``dt``: the behavior period (s).
+    ``dt``: the behavior period (s);
+    ``walls``: each side wall as (clearance (m), normal x, normal y), tank frame (a box's
+    four: in a corner two are near; empty: only the nearest is known, ``wall_normal``).
     """
 
     t: float
@@ -61,6 +63,7 @@ class Observation:
     wall_normal: FloatArray
     teleop: DofValues | None = None
     dt: float = 0.3
+    walls: tuple[tuple[float, float, float], ...] = ()
 
 
 def target_seen(readings: Mapping[str, float]) -> bool:

@@ -58,21 +58,24 @@ class Repulsion(Behavior[models.RepulsionBehavior]):
     it does not), so a lower behavior's spin, such as a recovery's, is sped up rather than
     cancelled (a turn always the short way held a recovering URIS along the wall, each
     cancelling the other's turn).
+
+    With ``lookahead`` it repels from where the present velocity takes the vehicle in that
+    time, wall by wall: a vehicle without sway slides on after it turns, and in a box's
+    corner, turning away from one wall, URIS slid into the other.
     """
 
     Spec = models.RepulsionBehavior
 
     def step(self, obs: Observation) -> Response:
-        a = self.spec.activation_at(obs.readings["wall_distance"])
-        vertical = self._vertical(obs.readings)
+        distance, nx, ny = self._wall(obs)
+        a = self.spec.activation_at(distance)
+        vertical = self._vertical(obs)
         if a == 0.0 and vertical is None:
             return Response.inactive(self.n_dofs)
         g = self.spec.gain
         push: dict[str, float] = {}
         if a > 0.0:
-            bx, by = to_body(
-                float(obs.eta[3]), float(obs.wall_normal[0]), float(obs.wall_normal[1])
-            )
+            bx, by = to_body(float(obs.eta[3]), nx, ny)
             if "y" in self.index:
                 push = {"x": g * bx, "y": g * by}
             else:
@@ -86,12 +89,28 @@ class Repulsion(Behavior[models.RepulsionBehavior]):
             a = max(a, a_v)
         return Response(a, self.action(push))
 
-    def _vertical(self, readings: Mapping[str, float]) -> tuple[float, float] | None:
+    def _wall(self, obs: Observation) -> tuple[float, float, float]:
+        """(clearance, normal into the tank) of the wall to repel from: the nearest, or
+        with ``lookahead`` the nearest at the end of it, each wall's clearance shrunk by
+        what the present velocity takes off it."""
+        tau = self.spec.lookahead
+        if tau == 0.0 or not obs.walls:
+            normal = obs.wall_normal
+            return obs.readings["wall_distance"], float(normal[0]), float(normal[1])
+        c, s = math.cos(float(obs.eta[3])), math.sin(float(obs.eta[3]))
+        u, v = float(obs.nu[0]), float(obs.nu[1])
+        vx, vy = c * u - s * v, s * u + c * v  # tank frame
+        return min((d - tau * max(0.0, -(vx * nx + vy * ny)), nx, ny) for d, nx, ny in obs.walls)
+
+    def _vertical(self, obs: Observation) -> tuple[float, float] | None:
         """(activation, +1 down / -1 up) away from the surface or floor, with ``vertical``
         on a vehicle that controls heave; None when both are far."""
         if not self.spec.vertical or "z" not in self.index:
             return None
-        surface, floor = readings["surface_distance"], readings["floor_distance"]
+        surface, floor = obs.readings["surface_distance"], obs.readings["floor_distance"]
+        if self.spec.lookahead:
+            w = self.spec.lookahead * float(obs.nu[2])  # heave (+ down) over the lookahead
+            surface, floor = surface + min(w, 0.0), floor - max(w, 0.0)
         a = self.spec.activation_at(min(surface, floor))
         return (a, 1.0 if surface < floor else -1.0) if a > 0.0 else None
 

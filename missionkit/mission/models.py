@@ -305,6 +305,15 @@ class RepulsionBehavior(BehaviorBase):
         description="Also repel from the surface and the floor (a vehicle that controls heave "
         "and does not hold its depth).",
     )
+    lookahead: float = Field(
+        2.0,
+        ge=0,
+        le=10,
+        allow_inf_nan=False,
+        description="Repel from where the vehicle will be this many seconds ahead at its "
+        "present velocity (s; 0: from where it is, as the shipped missions). A vehicle that "
+        "cannot push sideways slides on after it turns, into a box's other wall at a corner.",
+    )
 
     def activation_at(self, distance: float) -> float:
         """The activation at ``distance`` (m) from a boundary: 0 from ``influence_distance``

@@ -67,6 +67,18 @@ class TankGeometry:
             return np.array([-1.0 if x >= 0.0 else 1.0, 0.0])
         return np.array([0.0, -1.0 if y >= 0.0 else 1.0])
 
+    def walls(
+        self, position: Sequence[float] | FloatArray, hull_radius: float
+    ) -> tuple[tuple[float, float, float], ...]:
+        """Each side wall as (clearance from the hull (m), normal into the tank): a
+        cylinder's one, a box's four (+x, -x, +y, -y), so that a corner is seen as two."""
+        x, y = float(position[0]), float(position[1])
+        if self._cylinder:
+            n = self.wall_normal(position)
+            return ((self.wall_distance(position, hull_radius), float(n[0]), float(n[1])),)
+        a, b = self.half_length - hull_radius, self.half_width - hull_radius
+        return ((a - x, -1.0, 0.0), (a + x, 1.0, 0.0), (b - y, 0.0, -1.0), (b + y, 0.0, 1.0))
+
     def contains(self, point: Sequence[float] | FloatArray, margin: float = 0.0) -> bool:
         """Whether a point lies in the water, at least ``margin`` from every boundary."""
         x, y, z = float(point[0]), float(point[1]), float(point[2])
