@@ -584,7 +584,7 @@ def _sweep_record(
     pure function)."""
     import hashlib
 
-    from missionkit.behaviors.registry import spec_type_name
+    from missionkit.provenance import mission_code
 
     shown = [
         {
@@ -595,38 +595,9 @@ def _sweep_record(
         }
         for v, m in zip(variants, each, strict=True)
     ]
-    types = {spec_type_name(type(s)) for m in each for s in m.mission.behaviors.values()}
-    return {
-        "mission": mission,
-        "file": file,
-        "variants": shown,
-        "code_sha256": _code_sha256(types),
-    }
-
-
-def _code_sha256(behavior_types: Collection[str] = ()) -> str:
-    """A fingerprint of the code that runs: missionkit's modules and built-in profiles, and
-    the package of each plug-in (or registered) behavior class of ``behavior_types``. A
-    sweep resumed by other code would count runs of two programs as one sweep's."""
-    import hashlib
-
-    import missionkit
-    from missionkit.behaviors.registry import BUILTIN_CLASSES, behavior_class
-
-    roots = [Path(missionkit.__file__).parent]
-    for name in sorted(set(behavior_types) - set(BUILTIN_CLASSES)):
-        top = sys.modules.get(behavior_class(name).__module__.partition(".")[0])
-        file = getattr(top, "__file__", None)
-        if file is not None:  # (a class defined in an interactive session has none)
-            root = Path(file)
-            roots.append(root.parent if root.name == "__init__.py" else root)
-    digest = hashlib.sha256()
-    for root in dict.fromkeys(roots):
-        files = [root] if root.is_file() else root.rglob("*")
-        for path in sorted(p for p in files if p.suffix in (".py", ".yaml")):
-            digest.update(f"{path.relative_to(root.parent).as_posix()}\0".encode())
-            digest.update(path.read_bytes())
-    return digest.hexdigest()
+    specs = [spec for m in each for spec in m.mission.behaviors.values()]
+    code = mission_code(specs)["sha256"]
+    return {"mission": mission, "file": file, "variants": shown, "code_sha256": code}
 
 
 def _write_record(target: Path, record: dict[str, Any]) -> None:
@@ -1465,6 +1436,13 @@ def compare(
     missions = [str(report.get("mission")) for report, _ in sweeps]
     if missions[0] != missions[1]:  # allowed (a variant renamed), but most likely a slip
         print_plain(f"note: A is a sweep of '{missions[0]}', B of '{missions[1]}'", err)
+    codes = [{json.dumps(r.get("code"), sort_keys=True) for r in runs} for _, runs in sweeps]
+    if codes[0] != codes[1] and "null" not in codes[0] | codes[1]:  # (older runs: unknown)
+        print_plain(
+            "note: A and B ran different code (missionkit's or a plug-in's, the summaries' "
+            "`code`): a difference may be the code's as well as the missions'",
+            err,
+        )
 
 
 class FigureFormat(StrEnum):

@@ -46,6 +46,7 @@ from missionkit.mission.models import (
     Task,
     task_measure,
 )
+from missionkit.provenance import mission_code
 from missionkit.sim.control import LowLevelControl
 from missionkit.sim.sensors import Camera, Positioning
 from missionkit.sim.target import TargetMover
@@ -825,6 +826,7 @@ def _summary_doc(
         **({"error": error} if error is not None else {}),
         "learning": {} if learning is None else learning,
         "safety": {"min_wall_distance_m": least_wall(min_wall, steps), "collisions": collisions},
+        "code": mission_code(mission.behaviors.values()),
     }
 
 

@@ -404,6 +404,17 @@ def test_two_sweeps_side_by_side(write_mission: Any, tmp_path: Path) -> None:
     code, output = invoke("compare", tmp_path / "a", tmp_path / "b")
     assert code == 0 and "note: A is a sweep of 'tiny', B of 'other'" in output
     (tmp_path / "b" / "report.json").write_text(json.dumps(report))
+    summaries = (tmp_path / "b" / "summaries.jsonl").read_text()
+    runs = lines(tmp_path / "b" / "summaries.jsonl")
+    assert {r["code"]["sha256"] for r in runs} == {
+        r["code"]["sha256"] for r in lines(tmp_path / "a" / "summaries.jsonl")
+    }  # one program: the same fingerprint in every run
+    other_code = {"missionkit": runs[0]["code"]["missionkit"], "sha256": "0" * 64}
+    edited = "".join(json.dumps({**runs[0], "code": other_code}) + "\n" for _ in [0])
+    (tmp_path / "b" / "summaries.jsonl").write_text(edited + summaries.split("\n", 1)[1])
+    code, output = invoke("compare", tmp_path / "a", tmp_path / "b")
+    assert code == 0 and "note: A and B ran different code" in output
+    (tmp_path / "b" / "summaries.jsonl").write_text(summaries)
     for other, message in (
         (tmp_path / "c", "c: does not exist"),
         (tmp_path / "b" / "summaries.jsonl", "summaries.jsonl: not a sweep directory, nor its"),
@@ -907,6 +918,7 @@ def test_resume_is_refused_when_a_plugin_the_mission_uses_has_changed(
     write_mission: Any, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     """The plug-in is code that runs too: a changed one would make other runs."""
+    from missionkit import provenance
     from missionkit.behaviors import registry
 
     lib = tmp_path / "lib"  # an installed distribution: its package and its entry point
@@ -922,6 +934,7 @@ def test_resume_is_refused_when_a_plugin_the_mission_uses_has_changed(
     )
     monkeypatch.syspath_prepend(str(lib))
     monkeypatch.setattr(registry, "_discovered", None)
+    provenance._fingerprint.cache_clear()  # another test's "spin" may have been read
     for name in ("mk_spin_plugin", "mk_spin_plugin.spin"):
         monkeypatch.delitem(sys.modules, name, raising=False)  # and again when it ends
     path = write_mission(
@@ -936,6 +949,11 @@ def test_resume_is_refused_when_a_plugin_the_mission_uses_has_changed(
     code, output = invoke(*args, "--seeds", "0-2", "--resume")  # the same code: it goes on
     assert code == 0, output
     (lib / "mk_spin_plugin" / "spin.py").write_text(PLUGIN.replace("RATE", "0.5"))
+    # the resume as a new process would be: the edited plug-in imported afresh
+    for name in ("mk_spin_plugin", "mk_spin_plugin.spin"):
+        monkeypatch.delitem(sys.modules, name)
+    monkeypatch.setattr(registry, "_discovered", None)
+    provenance._fingerprint.cache_clear()
     code, output = invoke(*args, "--seeds", "0-3", "--resume")
     assert code == 2 and "was swept by other code" in output and "plug-in" in output, output
     assert [r["seed"] for r in lines(out / "summaries.jsonl")] == [0, 1, 2]
