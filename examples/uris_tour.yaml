@@ -23,7 +23,8 @@ world:
     motion: {type: static}
 
 behaviors:
-  wall_avoidance:              # as in uris_follow.yaml
+  wall_avoidance:              # as in uris_follow.yaml, but looking 2 s ahead (the default
+                               # lookahead: seeds 0-63 the same runs but for timing)
     type: repulsion
     safety_distance: 0.2
     influence_distance: 0.55
