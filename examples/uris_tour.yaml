@@ -24,7 +24,7 @@ world:
 
 behaviors:
   wall_avoidance:              # as in uris_follow.yaml, but looking 2 s ahead (the default
-                               # lookahead: seeds 0-63 the same runs but for timing)
+                               # lookahead: on seeds 0-63 the same outcomes as with 0)
     type: repulsion
     safety_distance: 0.2
     influence_distance: 0.55
