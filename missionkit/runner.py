@@ -51,7 +51,7 @@ from missionkit.sim.control import LowLevelControl
 from missionkit.sim.sensors import Camera, Positioning
 from missionkit.sim.target import TargetMover
 from missionkit.sim.vehicle import SimulationDiverged, Vehicle
-from missionkit.sim.world import TankGeometry
+from missionkit.sim.world import TankGeometry, nearest
 from missionkit.telemetry import Layout, RunDirectory
 
 EXIT_CODES = {"success": 0, "failure": 1, "aborted": 1, "interrupted": 130}
@@ -276,7 +276,8 @@ class MissionRun:
         readings.update(self.positioning.readings(eta_m, nu_m))
         # Repulsion sees the tank through the positioning system, noise and all.
         position = eta_m[:3].tolist()
-        readings["wall_distance"] = self.tank.wall_distance(position, v.hull_radius)
+        walls = self.tank.walls(position, v.hull_radius)
+        readings["wall_distance"], nx, ny = nearest(walls)
         readings["surface_distance"] = float(eta_m[2]) - v.hull_radius
         readings["floor_distance"] = self.tank.depth - float(eta_m[2]) - v.hull_radius
         assert self.task is not None
@@ -286,10 +287,10 @@ class MissionRun:
             readings=readings,
             eta=eta_m,
             nu=nu_m,
-            wall_normal=self.tank.wall_normal(position),
+            wall_normal=np.array([nx, ny]),
             teleop=cmd.action if cmd is not None else None,
             dt=self.period,
-            walls=self.tank.walls(position, v.hull_radius),
+            walls=walls,
         )
         return obs, readings
 

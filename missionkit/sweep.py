@@ -202,10 +202,10 @@ def iter_grid(
     skip = [set(d) for d in done] if done is not None else [set() for _ in sets]
     if len(skip) != len(sets):
         raise ValueError(f"{len(sets)} variants, but {len(skip)} sets of seeds done")
-    to_run = [[s for s in seeds if s not in skip[v]] for v in range(len(sets))]
-    dirs = _free_dirs(given, to_run)
+    pending = [(v, s) for s in seeds for v in range(len(sets)) if s not in skip[v]]
+    dirs = _free_dirs(given, [[s for w, s in pending if w == v] for v in range(len(sets))])
     loaded = [_load(path, v) for v in sets]
-    jobs = [_Job(v, s, dirs[v]) for s in seeds for v in range(len(sets)) if s not in skip[v]]
+    jobs = [_Job(v, s, dirs[v]) for v, s in pending]
     if backend == "ray":
         results = _on_ray(loaded, jobs, workers, address)
     elif workers <= 1:

@@ -514,6 +514,8 @@ def test_a_box_has_four_walls_and_a_cylinder_one() -> None:
     assert [w[0] for w in walls] == pytest.approx([0.4, 3.4, 1.5, 0.3])
     assert [w[1:] for w in walls] == [(-1.0, 0.0), (1.0, 0.0), (0.0, -1.0), (0.0, 1.0)]
     assert min(w[0] for w in walls) == pytest.approx(box.wall_distance([1.5, -0.6, 0.5], 0.1))
+    assert box.wall_normal([1.5, 0.5, 0.5]) == pytest.approx([-1.0, 0.0])  # a tie: the x wall
+    assert box.wall_normal([-1.5, -0.5, 0.5]) == pytest.approx([1.0, 0.0])
     cyl = TankGeometry(URIS_TANK)
     ((d, nx, ny),) = cyl.walls([0.0, 2.0, 0.6], 0.175)
     assert d == pytest.approx(0.075) and (nx, ny) == pytest.approx((0.0, -1.0))

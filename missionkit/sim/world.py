@@ -7,6 +7,7 @@ z positive down, so the water fills ``0 <= z <= depth``.
 from __future__ import annotations
 
 import math
+import operator
 from collections.abc import Sequence
 
 import numpy as np
@@ -21,6 +22,14 @@ FloatArray = npt.NDArray[np.float64]
 CONTACT_TOLERANCE = 1e-6
 
 WALL, FLOOR, SURFACE = "wall", "floor", "surface"
+
+
+def nearest(walls: Sequence[tuple[float, float, float]]) -> tuple[float, float, float]:
+    """The nearest of :meth:`TankGeometry.walls` (the first at a tie: a box's x walls)."""
+    return min(walls, key=_clearance)
+
+
+_clearance = operator.itemgetter(0)
 
 
 class TankGeometry:
@@ -44,40 +53,33 @@ class TankGeometry:
 
     # ------------------------------------------------------------------ queries
 
-    def wall_distance(self, position: Sequence[float] | FloatArray, hull_radius: float) -> float:
-        """Horizontal clearance from the hull to the nearest side wall (m; < 0 if overlapping)."""
-        x, y = float(position[0]), float(position[1])
-        if self._cylinder:
-            return self.radius - math.hypot(x, y) - hull_radius
-        return min(self.half_length - abs(x), self.half_width - abs(y)) - hull_radius
-
-    def wall_normal(self, position: Sequence[float] | FloatArray) -> FloatArray:
-        """Unit horizontal vector from the nearest wall into the tank.
-
-        At the exact center of a cylinder every wall is equally near; +x is returned there
-        (any direction would do, and a repulsion there is inactive anyway).
-        """
-        x, y = float(position[0]), float(position[1])
-        if self._cylinder:
-            rho = math.hypot(x, y)
-            if rho == 0.0:
-                return np.array([1.0, 0.0])
-            return np.array([-x / rho, -y / rho])
-        if self.half_length - abs(x) <= self.half_width - abs(y):
-            return np.array([-1.0 if x >= 0.0 else 1.0, 0.0])
-        return np.array([0.0, -1.0 if y >= 0.0 else 1.0])
-
     def walls(
         self, position: Sequence[float] | FloatArray, hull_radius: float
     ) -> tuple[tuple[float, float, float], ...]:
-        """Each side wall as (clearance from the hull (m), normal into the tank): a
-        cylinder's one, a box's four (+x, -x, +y, -y), so that a corner is seen as two."""
+        """Each side wall as (clearance from the hull (m; < 0 if overlapping), normal into
+        the tank): a cylinder's one, a box's four (+x, -x, +y, -y), so that a corner is seen
+        as two. At the exact center of a cylinder every wall is equally near; its normal is
+        +x there (any would do, and a repulsion there is inactive anyway)."""
         x, y = float(position[0]), float(position[1])
         if self._cylinder:
-            n = self.wall_normal(position)
-            return ((self.wall_distance(position, hull_radius), float(n[0]), float(n[1])),)
-        a, b = self.half_length - hull_radius, self.half_width - hull_radius
-        return ((a - x, -1.0, 0.0), (a + x, 1.0, 0.0), (b - y, 0.0, -1.0), (b + y, 0.0, 1.0))
+            rho = math.hypot(x, y)
+            nx, ny = (1.0, 0.0) if rho == 0.0 else (-x / rho, -y / rho)
+            return ((self.radius - rho - hull_radius, nx, ny),)
+        hx, hy, r = self.half_length, self.half_width, hull_radius
+        return (
+            ((hx - x) - r, -1.0, 0.0),
+            ((hx + x) - r, 1.0, 0.0),
+            ((hy - y) - r, 0.0, -1.0),
+            ((hy + y) - r, 0.0, 1.0),
+        )
+
+    def wall_distance(self, position: Sequence[float] | FloatArray, hull_radius: float) -> float:
+        """Horizontal clearance from the hull to the nearest side wall (m; < 0 if overlapping)."""
+        return nearest(self.walls(position, hull_radius))[0]
+
+    def wall_normal(self, position: Sequence[float] | FloatArray) -> FloatArray:
+        """Unit horizontal vector from the nearest wall into the tank."""
+        return np.array(nearest(self.walls(position, 0.0))[1:])
 
     def contains(self, point: Sequence[float] | FloatArray, margin: float = 0.0) -> bool:
         """Whether a point lies in the water, at least ``margin`` from every boundary."""
