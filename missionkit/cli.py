@@ -467,6 +467,9 @@ def run(
     loaded = _load_or_exit(file, overrides, trained)
     for d in () if quiet else loaded.warnings:  # it runs all the same
         print_plain(d.format(), err)
+    replay = None if quiet else _replay_warning(Path(file), loaded)
+    if replay is not None:
+        print_plain(f"{file}: warning: {replay}", err)
     _library_warnings(quiet)
     from missionkit.runner import EXIT_CODES, MissionRun, RunOptions, WeightsError
 
@@ -524,6 +527,33 @@ def run(
             print_plain(f"--strict: not met: {measure} ({number(value, '.3f')})", err)
         code = EXIT_CODES["failure"] if missed else code
     raise typer.Exit(code)
+
+
+def _replay_warning(file: Path, loaded: LoadedMission) -> str | None:
+    """A run directory's ``mission.yaml`` run again by other code than made the run: what
+    the file does not say (a default, a behavior's code) may have changed, and the run
+    with it."""
+    from missionkit.provenance import mission_code
+    from missionkit.telemetry import read_text
+
+    if file.name != "mission.yaml" or not (file.parent / "telemetry.csv").is_file():
+        return None
+    try:
+        made = json.loads(read_text(file.parent / "summary.json")).get("code")
+    except (OSError, ValueError, AttributeError):
+        return None  # a run cut short before its summary: nothing says which code
+    now = mission_code(loaded.mission.behaviors.values())
+    if isinstance(made, dict) and made.get("sha256") == now["sha256"]:
+        return None
+    by = (
+        f"missionkit {made.get('missionkit')} (code {str(made.get('sha256'))[:12]})"
+        if isinstance(made, dict)
+        else "a missionkit that did not record its code"
+    )
+    return (
+        f"its run was made by {by}, this is missionkit {now['missionkit']} (code "
+        f"{now['sha256'][:12]}): run again, it may differ where the file leaves a default"
+    )
 
 
 def _interrupted(signum: int, frame: object) -> None:

@@ -34,11 +34,9 @@ def _fingerprint(behavior_types: frozenset[str]) -> str:
             cls = behavior_class(name)
         except ValueError:  # a plug-in gone since the mission was loaded: nothing to read
             continue
-        top = sys.modules.get(cls.__module__.partition(".")[0])
-        file = getattr(top, "__file__", None)
-        if file is not None:  # (a class defined in an interactive session has none)
-            root = Path(file)
-            roots.append(root.parent if root.name == "__init__.py" else root)
+        root = _package_root(cls.__module__)
+        if root is not None:  # (a class defined in an interactive session has none)
+            roots.append(root)
     digest = hashlib.sha256()
     for root in dict.fromkeys(roots):
         files = [root] if root.is_file() else root.rglob("*")
@@ -46,6 +44,19 @@ def _fingerprint(behavior_types: frozenset[str]) -> str:
             digest.update(f"{path.relative_to(root.parent).as_posix()}\0".encode())
             digest.update(path.read_bytes())
     return digest.hexdigest()
+
+
+def _package_root(module: str) -> Path | None:
+    """The directory (or file) of the outermost package of ``module`` that has files of
+    its own: its top-level package, or below a namespace package (which has no
+    ``__file__`` and may span distributions) the first package or module with one."""
+    parts = module.split(".")
+    for depth in range(1, len(parts) + 1):
+        file = getattr(sys.modules.get(".".join(parts[:depth])), "__file__", None)
+        if file is not None:
+            path = Path(file)
+            return path.parent if path.name == "__init__.py" else path
+    return None
 
 
 def mission_code(behaviors: Iterable[BaseModel]) -> dict[str, str]:

@@ -1111,6 +1111,31 @@ def test_a_run_directory_runs_again_with_its_seed_and_the_mission_s_own_profile(
         assert (again / name).read_bytes() == (first / name).read_bytes(), name
 
 
+def test_a_run_directory_run_again_by_other_code_says_so(
+    write_mission: Any, tmp_path: Path
+) -> None:
+    """A default the file leaves out may have changed since: the replay may differ."""
+    first = tmp_path / "first"
+    code, output = invoke("run", write_mission(), "--out", first, "--quiet")
+    assert code == 0, output
+    code, output = invoke("run", first / "mission.yaml", "--out", tmp_path / "same")
+    assert code == 0 and "its run was made by" not in output, output
+    made = summary(first)
+    (first / "summary.json").write_text(
+        json.dumps(made | {"code": {"missionkit": "0.0.1", "sha256": "ab" * 32}}), "utf-8"
+    )
+    code, output = invoke("run", first / "mission.yaml", "--out", tmp_path / "other")
+    assert code == 0, output
+    said = f"{first / 'mission.yaml'}: warning: its run was made by missionkit 0.0.1 (code abab"
+    assert said in output and made["code"]["sha256"][:12] in output, output
+    del made["code"]  # a run of a version that did not record its code
+    (first / "summary.json").write_text(json.dumps(made), "utf-8")
+    code, output = invoke("run", first / "mission.yaml", "--out", tmp_path / "old", "--quiet")
+    assert code == 0 and "warning" not in output, output  # --quiet: no warnings
+    code, output = invoke("run", first / "mission.yaml", "--out", tmp_path / "old2")
+    assert "made by a missionkit that did not record its code" in output, output
+
+
 def test_the_live_view_renders_in_the_loop_thread_while_the_run_goes(write_mission: Any) -> None:
     """On a terminal the status panel is drawn as the run goes (no refresh thread)."""
     import io

@@ -638,6 +638,8 @@ def test_user_profile_errors_are_reported_in_the_profile_file(blind: Path) -> No
         # The yaw inertia (and a yaw-rate gain its sampled loop takes: the next test)
         ([("inertia_z: 0.5", "inertia_z: 0.001"), ("yaw: {kp: 1.5}", "yaw: {kp: 0.2}")], "yaw"),
         ([("{x: 4.0, yaw: 0.3}", "{x: 4.0e4, yaw: 0.3}")], "surge"),  # the surge damping
+        # sway, which this vehicle does not control: it slides as it turns all the same
+        ([("{x: 4.0, yaw: 0.3}", "{x: 4.0, y: 4.0e4, yaw: 0.3}")], "sway"),
     ],
 )
 def test_physics_too_stiff_for_its_step_is_an_error(

@@ -311,6 +311,35 @@ def test_a_profile_too_stiff_for_its_step_diverges_where_validation_says(
             assert vehicle.nu[3] == pytest.approx(uris.max_velocity["yaw"], rel=0.02)
 
 
+@pytest.mark.parametrize(("quadratic", "flagged"), [(3e5, False), (1e7, True)])
+def test_a_sway_damping_too_stiff_for_the_step_is_caught_though_sway_is_not_controlled(
+    uris: VehicleProfile, quadratic: float, flagged: bool
+) -> None:
+    """URIS does not control sway but slides as it turns: turning at full surge and yaw
+    rate, a sway drag the check lets through runs, one it flags diverges at the profile's
+    dt and runs with the step it asks for."""
+    profile = with_updates(uris, physics__quadratic_damping__y=quadratic)
+    problems = profile.problems()
+    assert [p.path for p in problems] == ([("physics", "dt")] if flagged else [])
+
+    def turn(profile: VehicleProfile) -> None:
+        vehicle = Vehicle(profile, VehicleStart(position=[0.0, 0.0, 100.0]))
+        control = LowLevelControl(profile)
+        for _ in range(round(20.0 / profile.control_period)):
+            thrusts = control.step([1.0, 0.0, 1.0], vehicle.nu, vehicle.eta)
+            vehicle.step(thrusts, profile.control_period)
+        assert abs(vehicle.nu[1]) > 0  # it slides
+
+    if not flagged:
+        turn(profile)
+        return
+    assert "sway dynamics (not controlled" in problems[0].message
+    with pytest.raises(SimulationDiverged, match="no longer finite"):
+        turn(profile)
+    dt = re.search(r"such as (\S+) s", problems[0].message).group(1)  # type: ignore[union-attr]
+    turn(with_updates(profile, physics__dt=float(dt)))
+
+
 KP_X = "control__velocity__x__kp"
 
 

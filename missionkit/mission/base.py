@@ -14,7 +14,7 @@ from pydantic import BaseModel, ConfigDict, Field
 
 #: Degrees of freedom a behavior can command: surge, sway, heave (body velocities) and yaw rate.
 Dof = Literal["x", "y", "z", "yaw"]
-DOFS: tuple[str, ...] = ("x", "y", "z", "yaw")
+DOFS: tuple[Dof, ...] = ("x", "y", "z", "yaw")
 #: What each DOF is called in messages (the order of a generalized force [X, Y, Z, N]).
 DOF_NAMES = {"x": "surge", "y": "sway", "z": "heave", "yaw": "yaw"}
 

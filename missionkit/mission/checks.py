@@ -149,10 +149,14 @@ def _goals(spec: BaseModel) -> list[tuple[Path, str, Sequence[float], float]]:
     return []
 
 
+def _view_rewards(reward: RewardSpec) -> list[float]:
+    """The rewards a DOF can earn while its behavior is active: its regions' and default."""
+    return [*(r.reward for r in reward.regions), reward.default]
+
+
 def _rewards(reward: RewardSpec) -> list[float]:
     """Every reward a DOF can earn: its regions', its default and its ``lost``."""
-    lost = [] if reward.lost is None else [reward.lost]
-    return [*(r.reward for r in reward.regions), reward.default, *lost]
+    return _view_rewards(reward) + ([] if reward.lost is None else [reward.lost])
 
 
 #: The largest reward magnitude SONQL learns well with: ``alpha`` (Table 1's 0.1) steps
@@ -495,6 +499,14 @@ class _Checker:
                 f"rewards as large as {_g(largest)}: SONQL's alpha is sized for rewards of "
                 "about 1 (the papers' -1, 0 and 1), and learning stalls or diverges with "
                 f"rewards beyond {_g(_REWARD_SCALE)} (scale them to [-1, 1])",
+            )
+        lost, worst_view = spec.reward.lost, min(_view_rewards(spec.reward))
+        if lost is not None and lost >= 0 > worst_view:
+            self.warn(
+                (*path, "reward", "lost"),
+                f"losing the target earns {_g(lost)}, a poor view {_g(worst_view)}: the "
+                "learner can learn to lose the target (uris_follow with lost 0 failed to "
+                "learn yaw in 45 of 256 seeds, none with -1 or -0.5): make it negative",
             )
         regions = spec.reward.regions
         for r, region in enumerate(regions):

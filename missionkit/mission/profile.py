@@ -436,37 +436,62 @@ class VehicleProfile(StrictModel):
         return ph.mass + ph.added_mass.get(dof, 0.0), "mass"
 
     def _stiffness_problems(self, columns: Sequence[Sequence[float]]) -> list[Problem]:
-        """A physics step too long for a controlled DOF's damping: the vehicle's explicit
-        (Euler) velocity update du = h (F - (d_l + d_q |u|) u) / M overshoots once the
-        damping rate h (d_l + 2 d_q |u|) / M passes 1 and diverges from 2 (sooner with the
-        quadratic term, whose rate grows with each overshoot), at the top speed |u| the
-        thrusters' full force can hold (a bound: every thruster at full thrust toward the DOF).
-        """
+        """A physics step too long for a DOF's damping: the vehicle's explicit (Euler)
+        velocity update du = h (F - (d_l + d_q |u|) u) / M overshoots once the damping rate
+        h (d_l + 2 d_q |u|) / M passes 1 and diverges from 2 (sooner with the quadratic
+        term, whose rate grows with each overshoot), at the top speed |u| the largest force
+        F on it can hold: for a controlled DOF every thruster at full thrust toward it (a
+        bound); for one the vehicle does not control, which is integrated all the same (URIS
+        slides sideways as it turns), the Coriolis force of the controlled DOFs at the
+        ``max_velocity`` their controllers hold (m_u u r on sway) or, in heave, buoyancy -
+        weight. (Measured on URIS turning at full surge and yaw rate for 20 s: a sway
+        quadratic damping of 1e6 overshoots, flagged; 1e7 diverges; 3e5 runs.)"""
         ph = self.physics
-        out: list[Problem] = []
+        tops: dict[Dof, float] = {}
         for d in dict.fromkeys(self.dofs):
             k = DOFS.index(d)
             thrusts = zip(self.thrusters, columns, strict=True)
-            force = sum(t.max_thrust * abs(c[k]) for t, c in thrusts)
+            tops[d] = self._top_speed(d, sum(t.max_thrust * abs(c[k]) for t, c in thrusts))
+        mu, mv = self._inertia("x")[0], self._inertia("y")[0]
+        asked = {d: self.max_velocity.get(d, 0.0) for d in DOFS}  # what the controllers hold
+        coupled = {  # C(nu) nu of the simulated vehicle (missionkit.sim.vehicle)
+            "x": mv * asked["y"] * asked["yaw"],
+            "y": mu * asked["x"] * asked["yaw"],
+            "z": abs(ph.buoyancy - ph.weight),
+            "yaw": abs(mv - mu) * asked["x"] * asked["y"],
+        }
+        out: list[Problem] = []
+        for d in DOFS:
+            controlled = d in tops
+            top = tops[d] if controlled else self._top_speed(d, coupled[d])
             mass, what = self._inertia(d)
             unit = "rad/s" if d == "yaw" else "m/s"
-            lin, quad = ph.linear_damping[d], ph.quadratic_damping[d]
-            top = (-lin + math.sqrt(lin * lin + 4 * quad * force)) / (2 * quad) if quad > 0 else 0.0
-            rate = lin + 2 * quad * top
-            if ph.dt * rate / mass >= 1.0:
-                at = f" (at its top speed, {top:.3g} {unit})" if quad > 0 else ""
-                steps = math.floor(self.control_period * rate / mass) + 1  # a whole number
-                out.append(
-                    Problem(
-                        ("physics", "dt"),
-                        f"{ph.dt:g} s is too long for the {DOF_NAMES[d]} dynamics: its {what} "
-                        f"{mass:g} (added included) against a damping of up to {rate:.3g}{at} "
-                        f"makes the integration overshoot and diverge; it needs dt < "
-                        f"{mass / rate:.3g} s (such as {self.control_period / steps:.6g} s, "
-                        f"{steps} steps a control period)",
-                    )
+            quad = ph.quadratic_damping.get(d, 0.0)
+            rate = ph.linear_damping.get(d, 0.0) + 2 * quad * top
+            if ph.dt * rate / mass < 1.0:
+                continue
+            at = f" (at its top speed, {top:.3g} {unit})" if quad > 0 else ""
+            free = "" if controlled else " (not controlled, integrated all the same)"
+            steps = math.floor(self.control_period * rate / mass) + 1  # a whole number
+            out.append(
+                Problem(
+                    ("physics", "dt"),
+                    f"{ph.dt:g} s is too long for the {DOF_NAMES[d]} dynamics{free}: its "
+                    f"{what} {mass:g} (added included) against a damping of up to "
+                    f"{rate:.3g}{at} makes the integration overshoot and diverge; it needs "
+                    f"dt < {mass / rate:.3g} s (such as {self.control_period / steps:.6g} s, "
+                    f"{steps} steps a control period)",
                 )
+            )
         return out
+
+    def _top_speed(self, dof: Dof, force: float) -> float:
+        """The speed at which ``dof``'s damping balances ``force``."""
+        lin = self.physics.linear_damping.get(dof, 0.0)
+        quad = self.physics.quadratic_damping.get(dof, 0.0)
+        if quad > 0:
+            return (-lin + math.sqrt(lin * lin + 4 * quad * force)) / (2 * quad)
+        return force / lin if lin > 0 else 0.0
 
 
 def _rank(vectors: Sequence[Sequence[float]], tol: float = 1e-9) -> int:
