@@ -216,6 +216,24 @@ def test_output_to_a_file_gets_whole_lines(monkeypatch: pytest.MonkeyPatch) -> N
     assert _Console(file=io.StringIO(), soft_wrap=True).width == 100
 
 
+@pytest.mark.parametrize(
+    ("offset", "warned"), [("[0.18, 0.0, 0.0]", False), ("[0.0, -180, 0]", True)]
+)
+def test_a_camera_mounted_beyond_the_hull_is_warned_of(
+    tmp_path: Path, offset: str, warned: bool
+) -> None:
+    """An offset in centimeters, say, would have the camera see from meters away."""
+    text = PROFILES[1].read_text(encoding="utf-8")  # uris: diameter 0.35, camera 0.18 ahead
+    assert "offset: [0.18, 0.0, 0.0]" in text
+    mine = tmp_path / "mine.yaml"
+    mine.write_text(text.replace("offset: [0.18, 0.0, 0.0]", f"offset: {offset}"), "utf-8")
+    code, out, _ = run("validate", str(mine))
+    said = [line for line in out.splitlines() if ": warning: " in line]
+    assert code == 0 and len(said) == warned, out
+    if warned:
+        assert "sensors.camera.offset: warning: the camera is 180 m from the vehicle's " in out
+
+
 def test_a_weight_that_is_not_mass_times_g_is_warned_of(tmp_path: Path) -> None:
     """W = m g: a mass changed alone would leave the vehicle's net buoyancy as it was."""
     text = PROFILES[1].read_text(encoding="utf-8")  # uris: mass 22.2, weight 217.8

@@ -282,6 +282,17 @@ class VehicleProfile(StrictModel):
                     " the camera would never see the target",
                 )
             )
+        reach = 0.0 if camera is None else math.dist(camera.offset, (0.0, 0.0, 0.0))
+        if reach > self.geometry.diameter:
+            out.append(
+                Problem(
+                    ("sensors", "camera", "offset"),
+                    f"the camera is {reach:.3g} m from the vehicle's center, beyond its hull "
+                    f"(diameter {self.geometry.diameter:g} m): it sees the target from there "
+                    "(the offset is in meters, body frame)",
+                    warning=True,
+                )
+            )
         if self.control_period > self.behavior_period:
             out.append(
                 Problem(
