@@ -799,13 +799,64 @@ class _Checker:
         name, dof = ref.rsplit(".", 1)
         behavior = self.m.behaviors[name]
         assert isinstance(behavior, SonqlBehavior)  # dof_ref said so
-        best = max(_rewards(behavior.dofs[cast(Dof, dof)].reward))
+        reward = behavior.dofs[cast(Dof, dof)].reward
+        best = max(_rewards(reward))
         if mean > best:
             self.add(
                 path,
                 f"the mean reward can never reach {what} {_g(mean)}: '{ref}' earns at most "
                 f"{_g(best)}",
             )
+            return
+        noisy = self.noisy_best(reward)
+        if noisy is not None and mean > noisy[0]:
+            most, why = noisy
+            self.warn(
+                path,
+                f"{why}: '{ref}' earns {_g(round(most, 2))} on average at best, below {what} "
+                f"{_g(mean)}",
+            )
+
+    def noisy_best(self, reward: RewardSpec) -> tuple[float, str] | None:
+        """The best mean reward a DOF can earn when the sensor reading its best region is
+        noisy (a target held at the region's middle still reads outside it: with Gaussian
+        noise of std s, a half-width h holds erf(h / (s sqrt 2)) of the readings), and why;
+        None where no noise bounds it (one best region, bounded, on a noisy variable).
+        Measured on uris_follow, seeds 0-31: with URIS's pixel_noise at 0.1 every mission
+        succeeds, at 0.15 (X's bound 0.68) and 0.2 (yaw's 0.68) none does."""
+        top = max(_view_rewards(reward))
+        bests = [r for r in reward.regions if r.reward == top]
+        if len(bests) != 1 or not isinstance(bests[0], IntervalRegion) or reward.default == top:
+            return None
+        region, (lo, hi) = bests[0], bests[0].interval
+        noise, source = self.noise(region.variable)
+        if noise == 0.0 or (region.variable in _IMAGE_VARIABLES and (lo <= -1 or hi >= 1)):
+            return None  # (a reading clipped to the image's edge stays in the region)
+        share = math.erf((hi - lo) / 2 / (noise * math.sqrt(2)))
+        rest = max(r for r in _view_rewards(reward) if r != top)
+        most = share * top + (1 - share) * rest
+        why = (
+            f"with the profile's {source} {_g(noise)}, {region.variable} held at the middle "
+            f"of [{_g(lo)}, {_g(hi)}] (reward {_g(top)}) reads inside it {share:.0%} of the "
+            f"steps, else earning {_g(rest)} at most"
+        )
+        return most, why
+
+    def noise(self, variable: str) -> tuple[float, str]:
+        """The standard deviation of the noise on a sensor variable, and its field."""
+        camera, positioning = self.p.sensors.camera, self.p.sensors.positioning
+        if camera is not None and variable in _IMAGE_VARIABLES:
+            return camera.pixel_noise, "sensors.camera.pixel_noise"
+        if positioning is None:
+            return 0.0, ""
+        for names, field in (
+            (("x", "y", "z"), "position_noise"),
+            (("yaw",), "yaw_noise"),
+            (("u", "v", "w", "r"), "velocity_noise"),
+        ):
+            if variable in names:
+                return getattr(positioning, field), f"sensors.positioning.{field}"
+        return 0.0, ""
 
     def reachable(self, cond: BaseModel, timeout: float, path: Path) -> None:
         """An ``until`` condition that needs longer than the task's timeout can never hold
