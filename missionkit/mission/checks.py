@@ -946,6 +946,15 @@ class _Checker:
         return math.hypot(tank.length - hull, tank.width - hull)
 
     def motion(self, path: Path, motion: BaseModel) -> None:
+        speed = getattr(motion, "speed", None)
+        top = {d: v for d, v in self.p.max_velocity.items() if d in ("x", "y")}
+        if top and isinstance(speed, float) and speed > math.hypot(*top.values()):
+            fastest = ", ".join(f"{d} {_g(v)} m/s" for d, v in top.items())
+            self.warn(
+                (*path, "speed"),
+                f"the target moves at {_g(speed)} m/s, faster than the vehicle can (its "
+                f"max_velocity: {fastest}): following it, the vehicle falls behind and loses it",
+            )
         if isinstance(motion, ApproachMotion):
             if motion.retreat is not None and motion.retreat <= motion.distance:
                 self.add(
