@@ -1093,6 +1093,45 @@ class _Checker:
                 f"{side} {_g(limit)} m, until something brings the vehicle within range",
             )
 
+    def depth_in_view(self) -> None:
+        """A target at another depth than the one ``world.hold_depth`` keeps leaves the
+        camera's vertical field of view as the vehicle comes near, the nearer the farther
+        apart: from a range of |dz| / sin(fov_v / 2) in. A DOF rewarded for holding the
+        target closer than that (its best region of f_x) is rewarded where it loses it
+        (uris_follow's target 0.28 m above the camera: 12/16 missions of seeds 0-15 succeed,
+        the target out of view 20 s of the follow task's 180 in the median run)."""
+        hold, camera = self.m.world.hold_depth, self.p.sensors.camera
+        if hold is None or camera is None:
+            return
+        dz = self.m.world.target.position[2] - (hold + camera.offset[2])
+        side, dz = ("above" if dz < 0 else "below"), abs(dz)
+        nearest = dz / math.sin(math.radians(camera.fov_v_deg / 2))
+        for name, behavior in self.m.behaviors.items():
+            if not isinstance(behavior, SonqlBehavior):
+                continue
+            for dof, spec in behavior.dofs.items():
+                top = max(_view_rewards(spec.reward))
+                band = next(
+                    (
+                        r.interval
+                        for r in spec.reward.regions
+                        if isinstance(r, IntervalRegion) and r.variable == "f_x" and r.reward == top
+                    ),
+                    None,
+                )
+                if band is None:
+                    continue
+                near, far = (camera.range_ref + f * camera.range_scale for f in band)
+                if nearest > near:
+                    self.warn(
+                        ("world", "target", "position"),
+                        f"the target is {_g(round(dz, 3))} m {side} the camera at the "
+                        f"depth world.hold_depth keeps: it is out of the camera's view from "
+                        f"{_g(round(nearest, 3))} m in, and '{name}.{dof}' is rewarded most for "
+                        f"holding it {_g(round(near, 3))}-{_g(round(far, 3))} m away (f_x in "
+                        f"{_vec(band)})",
+                    )
+
     def world(self) -> None:
         world = self.m.world
         hull = self.hull
@@ -1117,6 +1156,7 @@ class _Checker:
             )
         self.motion(("world", "target", "motion"), world.target.motion)
         self.in_view_range()
+        self.depth_in_view()
         self.current()
         depth = world.tank.depth
         if world.hold_depth is not None:
