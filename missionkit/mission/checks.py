@@ -154,6 +154,16 @@ def _view_rewards(reward: RewardSpec) -> list[float]:
     return [*(r.reward for r in reward.regions), reward.default]
 
 
+def _best_interval(reward: RewardSpec) -> IntervalRegion | None:
+    """The region a DOF earns its best reward in, if one interval alone gives it (None if
+    the default or several regions give it too, or the best is a circle)."""
+    top = max(_view_rewards(reward))
+    bests = [r for r in reward.regions if r.reward == top]
+    if len(bests) != 1 or not isinstance(bests[0], IntervalRegion) or reward.default == top:
+        return None
+    return bests[0]
+
+
 def _rewards(reward: RewardSpec) -> list[float]:
     """Every reward a DOF can earn: its regions', its default and its ``lost``."""
     return _view_rewards(reward) + ([] if reward.lost is None else [reward.lost])
@@ -824,11 +834,10 @@ class _Checker:
         None where no noise bounds it (one best region, bounded, on a noisy variable).
         Measured on uris_follow, seeds 0-31: with URIS's pixel_noise at 0.1 every mission
         succeeds, at 0.15 (X's bound 0.68) and 0.2 (yaw's 0.68) none does."""
-        top = max(_view_rewards(reward))
-        bests = [r for r in reward.regions if r.reward == top]
-        if len(bests) != 1 or not isinstance(bests[0], IntervalRegion) or reward.default == top:
+        region = _best_interval(reward)
+        if region is None:
             return None
-        region, (lo, hi) = bests[0], bests[0].interval
+        (lo, hi), top = region.interval, region.reward
         noise, source = self.noise(region.variable)
         if noise == 0.0 or (region.variable in _IMAGE_VARIABLES and (lo <= -1 or hi >= 1)):
             return None  # (a reading clipped to the image's edge stays in the region)
@@ -1110,17 +1119,10 @@ class _Checker:
             if not isinstance(behavior, SonqlBehavior):
                 continue
             for dof, spec in behavior.dofs.items():
-                top = max(_view_rewards(spec.reward))
-                band = next(
-                    (
-                        r.interval
-                        for r in spec.reward.regions
-                        if isinstance(r, IntervalRegion) and r.variable == "f_x" and r.reward == top
-                    ),
-                    None,
-                )
-                if band is None:
+                best = _best_interval(spec.reward)
+                if best is None or best.variable != "f_x":
                     continue
+                band = best.interval
                 near, far = (camera.range_ref + f * camera.range_scale for f in band)
                 if nearest > near:
                     self.warn(
