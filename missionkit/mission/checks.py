@@ -388,6 +388,7 @@ class _Checker:
             )
         for at, what, point, tolerance in _goals(spec):
             self.goal((*path, *at), what, point, tolerance)
+            self.repelled(name, (*path, *at), what, point, tolerance)
         if isinstance(spec, RecoveryBehavior) and spec.heave_amplitude > 0:
             self.controlled("z", (*path, "heave_amplitude"))
             self.heave((*path, "heave_amplitude"), "its vertical sweep does nothing")
@@ -472,6 +473,36 @@ class _Checker:
                 f"{what} is at a depth of {_g(point[2])} m, and world.hold_depth keeps the "
                 f"vehicle at {_g(hold)} m: it never {never}",
             )
+
+    def repelled(
+        self, name: str, path: Path, what: str, point: Sequence[float], tolerance: float
+    ) -> None:
+        """A point so near the wall that a repulsion of higher priority, running beside
+        the guided behavior ``name``, is 60% active or more even at its nearest point
+        within ``tolerance`` toward the center: the repulsion holds the vehicle off it. On
+        uris_tour, a way-point whose nearest point has the wall's activation at 0.57 is
+        reached (4/4 seeds), one at 0.66 is not (0/4)."""
+        tank, (x, y, _) = self.m.world.tank, point
+        if isinstance(tank, CylinderTank):
+            clearance = tank.diameter / 2 - math.hypot(x, y)
+        else:
+            clearance = min(tank.length / 2 - abs(x), tank.width / 2 - abs(y))
+        best = min(clearance - self.hull + tolerance, self.half_width() - self.hull)
+        order = self.m.priority
+        for other in order[: order.index(name)] if name in order else ():
+            spec = self.m.behaviors.get(other)
+            together = any(_runs(t, other) and _runs(t, name) for t in self.m.tasks)
+            if not isinstance(spec, RepulsionBehavior) or not together:
+                continue
+            a = spec.activation_at(best)
+            if a >= 0.6:
+                self.warn(
+                    path,
+                    f"{what} is {_g(round(max(clearance, 0.0), 3))} m from the wall: within "
+                    f"{_g(tolerance)} m of it the hull is at best {_g(round(best, 3))} m from "
+                    f"the wall, where '{other}' (of higher priority) is {a:.0%} active: it "
+                    f"holds the vehicle off the point",
+                )
 
     def sonql_dof(self, path: Path, spec: SonqlDof) -> None:
         for k, name in enumerate(spec.state):
