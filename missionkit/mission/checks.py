@@ -1102,8 +1102,9 @@ class _Checker:
 
     def in_view_range(self) -> None:
         """A target the camera cannot see from the start, for its range, when behaviors
-        learn from the camera and nothing moves the target: a recovery turns to find it and
-        never comes nearer, so every task may wait for a target out of view."""
+        learn from the camera and nothing moves the target in the first task: a recovery
+        turns to find it and never comes nearer, so the task may wait for a target out of
+        view."""
         camera, world = self.p.sensors.camera, self.m.world
         learns_from_it = any(
             v in CAMERA_VARIABLES
@@ -1113,7 +1114,8 @@ class _Checker:
             for v in d.state
         )
         moves = not isinstance(world.target.motion, StaticMotion) or any(
-            isinstance(e, TargetMotionEvent) for t in self.m.tasks for e in t.events
+            isinstance(e, TargetMotionEvent) and not isinstance(e.target_motion, StaticMotion)
+            for e in self.m.tasks[0].events
         )
         if camera is None or not learns_from_it or moves:
             return
