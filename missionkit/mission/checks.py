@@ -176,6 +176,11 @@ def _rewards(reward: RewardSpec) -> list[float]:
 _REWARD_SCALE = 10.0
 
 
+#: The activation of a higher-priority repulsion at which it holds a guided behavior's
+#: vehicle off its point (measured on uris_tour: reached at 0.57, not at 0.66).
+_HELD_OFF = 0.6
+
+
 def _undeclared(name: str, behaviors: Collection[str]) -> str:
     return f"'{name}' is not a declared behavior{did_you_mean(name, behaviors)}"
 
@@ -478,10 +483,10 @@ class _Checker:
         self, name: str, path: Path, what: str, point: Sequence[float], tolerance: float
     ) -> None:
         """A point so near the wall that a repulsion of higher priority, running beside
-        the guided behavior ``name``, is 60% active or more even at its nearest point
-        within ``tolerance`` toward the center: the repulsion holds the vehicle off it. On
-        uris_tour, a way-point whose nearest point has the wall's activation at 0.57 is
-        reached (4/4 seeds), one at 0.66 is not (0/4)."""
+        the guided behavior ``name``, is at least ``_HELD_OFF`` active even at its nearest
+        point within ``tolerance`` toward the center: the repulsion holds the vehicle off
+        it. On uris_tour, a way-point whose nearest point has the wall's activation at 0.57
+        is reached (4/4 seeds), one at 0.66 is not (0/4)."""
         tank, (x, y, _) = self.m.world.tank, point
         if isinstance(tank, CylinderTank):
             clearance = tank.diameter / 2 - math.hypot(x, y)
@@ -495,7 +500,7 @@ class _Checker:
             if not isinstance(spec, RepulsionBehavior) or not together:
                 continue
             a = spec.activation_at(best)
-            if a >= 0.6:
+            if a >= _HELD_OFF:
                 self.warn(
                     path,
                     f"{what} is {_g(round(max(clearance, 0.0), 3))} m from the wall: within "
