@@ -525,6 +525,12 @@ class _Checker:
                 (*path, "action", "range"),
                 f"must lie within [-1, 1]: actions are normalized (got {_vec(spec.action.range)})",
             )
+        elif lo > 0 or hi < 0:  # (uris_follow's yaw with [0.1, 1]: 0/8 missions learnt it)
+            self.warn(
+                (*path, "action", "range"),
+                f"{_vec(spec.action.range)} has no 0: the DOF can never hold still, every "
+                f"action {'turns' if path[-1] == 'yaw' else 'moves'} the vehicle one way",
+            )
         below = spec.sonql.adapt_below
         given = "adapt_below" in spec.sonql.model_fields_set
         ref = f"{path[1]}.{path[-1]}"  # ("behaviors", name, "dofs", dof)
