@@ -999,7 +999,9 @@ class _Checker:
     def motion(self, path: Path, motion: BaseModel) -> None:
         speed = getattr(motion, "speed", None)
         top = {d: v for d, v in self.p.max_velocity.items() if d in ("x", "y")}
-        if top and isinstance(speed, float) and speed > math.hypot(*top.values()):
+        # (a target that only comes at the vehicle, an approach without retreat, is not followed)
+        followed = not (isinstance(motion, ApproachMotion) and motion.retreat is None)
+        if followed and top and isinstance(speed, float) and speed > math.hypot(*top.values()):
             fastest = ", ".join(f"{d} {_g(v)} m/s" for d, v in top.items())
             self.warn(
                 (*path, "speed"),

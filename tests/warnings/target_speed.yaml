@@ -1,5 +1,6 @@
-# the target circles at 0.5 m/s, URIS surges at 0.3 m/s at most: it falls behind
-# warn: 29:79: tasks.0.events.0.target_motion.speed: the target moves at 0.5 m/s, faster than the vehicle can (its max_velocity: x 0.3 m/s)
+# the target circles at 0.5 m/s, URIS surges at 0.3 m/s at most: it falls behind (coming at
+# the vehicle as fast, without retreating, as uris_wall's target does, it is not followed)
+# warn: 30:79: tasks.0.events.0.target_motion.speed: the target moves at 0.5 m/s, faster than the vehicle can (its max_velocity: x 0.3 m/s)
 name: target_speed
 vehicle: uris
 world:
@@ -29,3 +30,7 @@ tasks:
         target_motion: {type: circle, center: [0.0, 0.0], radius: 0.8, speed: 0.5}
     until: [{converged: target_following.yaw}]
     timeout: 150
+  - name: pull_back
+    events:
+      - {at: 0.0, target_motion: {type: approach, distance: 0.5, speed: 0.5}}
+    until: [{duration: 30}]
