@@ -499,7 +499,7 @@ def run(
     for note in () if quiet else mission_run.weights_notes:  # it runs all the same
         print_plain(f"--weights: warning: {note}", err)
     # SIGINT and SIGTERM end the run cleanly; after it, one more does not cut its summary
-    with _on_signals(lambda signum, frame: mission_run.request_stop()):
+    with _on_signals(lambda signum, frame: mission_run.request_stop(), last=True):
         try:
             result = _run_viewed(mission_run, quiet)
         except OSError as e:
@@ -910,7 +910,7 @@ def sweep(
         dirs = [target] if not axes else [target / f"variant-{i + 1}" for i in range(len(variants))]
         before = [_runs_before(d, seeds) for d in dirs] if resume else [[] for _ in dirs]
         interrupt = _Interrupt()
-        with _on_signals(interrupt):
+        with _on_signals(interrupt, last=True):
             if not resume:
                 _write_record(target, record)
             for d in dirs:
@@ -1215,9 +1215,12 @@ class _Kept:
 
 
 @contextlib.contextmanager
-def _on_signals(handler: Callable[[int, object], None]) -> Iterator[None]:
+def _on_signals(handler: Callable[[int, object], None], *, last: bool = False) -> Iterator[None]:
     """SIGINT and SIGTERM go to ``handler`` inside the block (the previous handlers after),
-    also in a process started with SIGINT ignored (a background job of a shell)."""
+    also in a process started with SIGINT ignored (a background job of a shell). ``last``:
+    the command's work ends with the block, and in the missionkit program (:func:`main`)
+    they are ignored after it: restored, Python's handler would raise a KeyboardInterrupt
+    anywhere on the way out (a Ctrl-C pressed again as a sweep reported was a traceback)."""
     import signal
 
     previous = {s: signal.signal(s, handler) for s in (signal.SIGINT, signal.SIGTERM)}
@@ -1225,7 +1228,7 @@ def _on_signals(handler: Callable[[int, object], None]) -> Iterator[None]:
         yield
     finally:
         for s, restore in previous.items():
-            signal.signal(s, restore)
+            signal.signal(s, signal.SIG_IGN if last and _program.running else restore)
 
 
 class _Interrupt:
@@ -1719,8 +1722,34 @@ def _run_viewed(mission_run: Any, quiet: bool) -> Any:
         return mission_run.run(on_step=view)
 
 
+def _ignore_signals() -> None:
+    """Ignore SIGINT and SIGTERM from here on. A press that reaches Python's handler while
+    this runs (before the C handler is swapped) raises a KeyboardInterrupt here: taken for
+    what it is, one more press to ignore."""
+    import signal
+
+    while True:
+        try:
+            for s in (signal.SIGINT, signal.SIGTERM):
+                signal.signal(s, signal.SIG_IGN)
+            return
+        except KeyboardInterrupt:
+            continue
+
+
+class _Program:
+    """Whether this process is the missionkit program (:func:`main`), whose signals are its
+    own to its end, rather than a caller of the CLI's functions (a test's CliRunner)."""
+
+    running = False
+
+
+_program = _Program()
+
+
 def main() -> None:
     """Console-script entry point."""
+    _program.running = True
     for name in ("stdout", "stderr"):  # closed (`>&-`): Python has no stream, we write nowhere
         if getattr(sys, name) is None:
             setattr(sys, name, open(os.devnull, "w", encoding="utf-8"))  # noqa: SIM115
@@ -1739,10 +1768,7 @@ def main() -> None:
     finally:
         # The command is over, its files written: a Ctrl-C pressed again as it exits must
         # not end it in a traceback (the run and sweep commands take them until here).
-        import signal
-
-        for s in (signal.SIGINT, signal.SIGTERM):
-            signal.signal(s, signal.SIG_IGN)
+        _ignore_signals()
     if out.lost is not None:  # said once, at the end: the command itself ran to its end
         with contextlib.suppress(OSError):
             print(f"missionkit: cannot write its output: {_why(out.lost)}", file=sys.stderr)

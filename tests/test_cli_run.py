@@ -388,6 +388,64 @@ def test_ctrl_c_while_the_cli_is_imported_exits_130(monkeypatch: pytest.MonkeyPa
     assert e.value.code == 130
 
 
+@pytest.fixture
+def own_signals() -> Any:
+    """The test's SIGINT and SIGTERM handlers are put back after it."""
+    before = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM)}
+    yield
+    for s, handler in before.items():
+        signal.signal(s, handler)
+
+
+def test_signals_after_the_last_block_of_the_program_are_ignored(
+    own_signals: None, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Restored after run's or sweep's last block, Python's handler would raise a
+    KeyboardInterrupt anywhere on the program's way out: a third Ctrl-C as a sweep reported
+    ended it in a traceback, killed by SIGINT (fresh-check, twenty-sixth session)."""
+    from missionkit import cli
+
+    def noop(signum: int, frame: object) -> None:
+        pass
+
+    signal.signal(signal.SIGINT, signal.default_int_handler)
+    with cli._on_signals(noop, last=True):
+        assert signal.getsignal(signal.SIGINT) is noop
+    # called as a library (a test's CliRunner), the handlers are the caller's again
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+    monkeypatch.setattr(cli._program, "running", True)
+    with cli._on_signals(noop, last=True):
+        pass
+    assert signal.getsignal(signal.SIGINT) == signal.getsignal(signal.SIGTERM) == signal.SIG_IGN
+    signal.signal(signal.SIGINT, signal.default_int_handler)
+    with cli._on_signals(noop):  # not the last block: restored
+        pass
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+
+
+def test_a_press_while_the_program_stops_taking_signals_is_ignored_too(
+    own_signals: None, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """A signal that reaches Python's handler while the handlers are being swapped raises
+    there: it is one more press to ignore, not a traceback."""
+    from missionkit import cli
+
+    real, presses = signal.signal, [2]
+
+    def pressed_meanwhile(signum: int, handler: Any) -> Any:
+        if presses[0]:
+            presses[0] -= 1
+            real(signum, handler)
+            raise KeyboardInterrupt  # as Python's handler does on the way back
+        return real(signum, handler)
+
+    monkeypatch.setattr(signal, "signal", pressed_meanwhile)
+    cli._ignore_signals()
+    monkeypatch.undo()
+    assert presses == [0]
+    assert signal.getsignal(signal.SIGINT) == signal.getsignal(signal.SIGTERM) == signal.SIG_IGN
+
+
 def test_a_command_with_its_output_closed_does_its_work(tmp_path: Path) -> None:
     """``missionkit tree ... >&-``: no stream to write to is no traceback (Python gives
     such a process no sys.stdout at all)."""

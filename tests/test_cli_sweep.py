@@ -962,8 +962,10 @@ def test_resume_is_refused_when_a_plugin_the_mission_uses_has_changed(
 def test_a_sweep_interrupted_on_the_pool_goes_on_with_resume(
     write_mission: Any, tmp_path: Path
 ) -> None:
-    """Ctrl-C, then the same command with --resume: every seed once, each the run it is."""
-    path = write_mission(SHORT)
+    """Ctrl-C, then the same command with --resume: every seed once, each the run it is.
+    (Runs of SHORT's 4.5 s, ~15 ms each, could all end before the signal reached the sweep:
+    60 of 60 done in 4 of 6 tries on an idle machine.)"""
+    path = write_mission([SHORT[0], {**SHORT[1], "until": [{"duration": 15}]}])
     out = tmp_path / "s"
     args = [sys.executable, "-m", "missionkit", "sweep", str(path), "--seeds", "0-59"]
     args += ["--workers", "2", "--out", str(out), "--quiet", "--format", "json"]
