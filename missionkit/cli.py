@@ -534,20 +534,20 @@ def _replay_warning(file: Path, loaded: LoadedMission) -> str | None:
     the file does not say (a default, a behavior's code) may have changed, and the run
     with it."""
     from missionkit.provenance import mission_code
-    from missionkit.telemetry import read_text
+    from missionkit.telemetry import lookup, read_text
 
     if file.name != "mission.yaml" or not (file.parent / "telemetry.csv").is_file():
         return None
     try:
-        made = json.loads(read_text(file.parent / "summary.json")).get("code")
-    except (OSError, ValueError, AttributeError):
+        summary = json.loads(read_text(file.parent / "summary.json"))
+    except (OSError, ValueError):
         return None  # a run cut short before its summary: nothing says which code
-    now = mission_code(loaded.mission.behaviors.values())
-    if isinstance(made, dict) and made.get("sha256") == now["sha256"]:
+    made, now = lookup(summary, "code", "sha256"), mission_code(loaded.mission.behaviors.values())
+    if made == now["sha256"]:
         return None
     by = (
-        f"missionkit {made.get('missionkit')} (code {str(made.get('sha256'))[:12]})"
-        if isinstance(made, dict)
+        f"missionkit {lookup(summary, 'code', 'missionkit')} (code {str(made)[:12]})"
+        if made is not None
         else "a missionkit that did not record its code"
     )
     return (

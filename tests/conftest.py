@@ -90,6 +90,27 @@ BASE_MISSION: dict[str, Any] = {
 
 MissionWriter = Callable[..., Path]
 
+#: A behavior plug-in's module (a spin at yaw rate ``RATE``, replaced by the test), for the
+#: tests that write one to disk and edit it.
+PLUGIN = """\
+from typing import Literal
+
+from pydantic import BaseModel
+
+from missionkit.behaviors.base import Behavior, Observation, Response
+
+
+class SpinSpec(BaseModel):
+    type: Literal["spin"]
+
+
+class Spin(Behavior[SpinSpec]):
+    Spec = SpinSpec
+
+    def step(self, obs: Observation) -> Response:
+        return Response(1.0, self.action({"yaw": RATE}))
+"""
+
 
 def _write(
     directory: Path,

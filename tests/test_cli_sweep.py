@@ -15,7 +15,7 @@ from pathlib import Path
 from typing import Any
 
 import pytest
-from conftest import BASE_MISSION
+from conftest import BASE_MISSION, PLUGIN
 from test_cli_run import interrupt, invoke, session_processes
 from typer.testing import CliRunner
 
@@ -892,26 +892,6 @@ def test_resume_goes_on_only_with_the_same_sweep(write_mission: Any, tmp_path: P
     assert code == 2 and "has no sweep.json: not a sweep's directory" in output
     code, output = invoke("sweep", path, "--out", tmp_path / "none", "--resume")
     assert code == 2 and "is not a directory" in output
-
-
-PLUGIN = """\
-from typing import Literal
-
-from pydantic import BaseModel
-
-from missionkit.behaviors.base import Behavior, Observation, Response
-
-
-class SpinSpec(BaseModel):
-    type: Literal["spin"]
-
-
-class Spin(Behavior[SpinSpec]):
-    Spec = SpinSpec
-
-    def step(self, obs: Observation) -> Response:
-        return Response(1.0, self.action({"yaw": RATE}))
-"""
 
 
 def test_resume_is_refused_when_a_plugin_the_mission_uses_has_changed(

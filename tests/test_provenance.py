@@ -7,28 +7,10 @@ import sys
 from pathlib import Path
 
 import pytest
+from conftest import PLUGIN
 
 from missionkit import provenance
 from missionkit.behaviors import registry
-
-PLUGIN = """\
-from typing import Literal
-
-from pydantic import BaseModel
-
-from missionkit.behaviors.base import Behavior, Observation, Response
-
-
-class SpinSpec(BaseModel):
-    type: Literal["spin"]
-
-
-class Spin(Behavior[SpinSpec]):
-    Spec = SpinSpec
-
-    def step(self, obs: Observation) -> Response:
-        return Response(1.0, self.action({"yaw": RATE}))
-"""
 
 
 @pytest.mark.parametrize(

@@ -487,6 +487,8 @@ class _Checker:
         point within ``tolerance`` toward the center: the repulsion holds the vehicle off
         it. On uris_tour, a way-point whose nearest point has the wall's activation at 0.57
         is reached (4/4 seeds), one at 0.66 is not (0/4)."""
+        # (sim.world.TankGeometry's clearance, written here: validation does not import
+        # the simulator, whose compiled physics take a second to load)
         tank, (x, y, _) = self.m.world.tank, point
         if isinstance(tank, CylinderTank):
             clearance = tank.diameter / 2 - math.hypot(x, y)
